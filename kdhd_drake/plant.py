@@ -1,0 +1,199 @@
+"""Load the 3-PUU robot into a Drake diagram: plant, closure constraints, initial state, observer.
+
+See :mod:`kdhd_drake.model` for the topology and why the closure is a ball plus a distance
+constraint per leg.
+"""
+
+
+import math
+from typing import Optional
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+
+from .errors import ConfigError
+from .kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, inverse_kinematics, lower_u_angles
+from .model import LEG_INERTIA_MODELS, PERPENDICULARITY_ARM, SDF_PATHS
+
+
+@dataclass
+class PlantConfig:
+    """How the robot is simulated.
+
+    time_step: the plant's discrete step [s] (SAP needs a discrete plant).
+    gravity: True for g = 9.81 m/s^2 along -z; the paper's case studies run without it.
+    leg_inertia: "thin_rod" (paper as written) or "point_mass" (leg mass at mid-length).
+    """
+
+    time_step: float = 0.001
+    gravity: bool = False
+    leg_inertia: str = "thin_rod"
+
+
+GRAVITY_W = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass
+class Puu3Handles:
+    """What a user needs to wire the robot into a diagram."""
+
+    plant: "MultibodyPlant"
+    scene_graph: object
+    model_instance: object
+    platform: object
+    sliders: list
+    legs: list
+    slider_joints: list
+    lower_u_joints: list
+    upper_u_joint: object
+    constraint_ids: list
+    geometry: Puu3Geometry
+    config: PlantConfig
+
+    @property
+    def actuation_input_port(self):
+        return self.plant.get_actuation_input_port(self.model_instance)
+
+    @property
+    def gravity_W(self) -> np.ndarray:
+        return GRAVITY_W if self.config.gravity else np.zeros(3)
+
+
+def add_3puu(builder: DiagramBuilder, config: Optional[PlantConfig] = None,
+             geom: Puu3Geometry = DEFAULT_GEOMETRY) -> Puu3Handles:
+    """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``."""
+    config = config or PlantConfig()
+    if config.leg_inertia not in LEG_INERTIA_MODELS:
+        raise ConfigError("leg_inertia", config.leg_inertia, f"one of {LEG_INERTIA_MODELS}")
+    if not (isinstance(config.time_step, (int, float)) and math.isfinite(config.time_step)
+            and config.time_step > 0):
+        raise ConfigError("time_step", config.time_step, "a plant step in seconds > 0")
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
+                             use_sampled_output_ports=False),
+        builder)
+    (instance,) = Parser(plant).AddModels(str(SDF_PATHS[config.leg_inertia]))
+    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if config.gravity else np.zeros(3))
+    platform = plant.GetBodyByName("platform", instance)
+    legs = [plant.GetBodyByName(f"leg_{k}", instance) for k in (1, 2, 3)]
+    sliders = [plant.GetBodyByName(f"slider_{k}", instance) for k in (1, 2, 3)]
+    ids = []
+    L = PERPENDICULARITY_ARM
+    for i in (1, 2):  # legs 2 and 3 close on the platform
+        ids.append(plant.AddBallConstraint(legs[i], [0.0, 0.0, geom.l], platform, geom.r * geom.u[i]))
+        # leg-fixed axis b_i is the leg frame's y; platform-fixed first axis is t_i.
+        ids.append(plant.AddDistanceConstraint(legs[i], [0.0, L, geom.l], platform,
+                                               geom.r * geom.u[i] + L * geom.t[i], math.sqrt(2.0) * L))
+    plant.Finalize()
+    return Puu3Handles(
+        plant=plant, scene_graph=scene_graph, model_instance=instance, platform=platform,
+        sliders=sliders, legs=legs,
+        slider_joints=[plant.GetJointByName(f"slider_{k}_joint", instance) for k in (1, 2, 3)],
+        lower_u_joints=[plant.GetJointByName(f"lower_u_{k}", instance) for k in (1, 2, 3)],
+        upper_u_joint=plant.GetJointByName("upper_u_1", instance),
+        constraint_ids=ids, geometry=geom, config=config)
+
+
+def set_platform_position(handles: Puu3Handles, plant_context, x_W, v_W=None) -> None:
+    """Set a constraint-consistent state with the platform origin at ``x_W`` [m] (W frame).
+
+    Every joint coordinate comes from the inverse kinematics. With ``v_W`` [m/s] the generalized
+    velocities are the exact time derivative of those coordinates along x_W + t v_W (central
+    difference of the closed-form IK), otherwise zero.
+    """
+    x_W = np.asarray(x_W, dtype=float)
+    check_pose(x_W, handles.geometry)
+    plant = handles.plant
+    plant.SetPositions(plant_context, handles.model_instance, joint_positions(handles, x_W))
+    if v_W is None:
+        plant.SetVelocities(plant_context, handles.model_instance, np.zeros(plant.num_velocities()))
+    else:
+        eps = 1e-6
+        v_W = np.asarray(v_W, dtype=float)
+        qp = joint_positions(handles, x_W + eps * v_W)
+        qm = joint_positions(handles, x_W - eps * v_W)
+        plant.SetVelocities(plant_context, handles.model_instance, (qp - qm) / (2 * eps))
+
+
+def joint_positions(handles: Puu3Handles, x_W) -> np.ndarray:
+    """The plant's generalized positions for platform position x_W, from the closed-form IK."""
+    geom, plant = handles.geometry, handles.plant
+    ctx = plant.CreateDefaultContext()
+    q = inverse_kinematics(x_W, geom)
+    ang = lower_u_angles(x_W, geom)
+    for i in range(3):
+        handles.slider_joints[i].set_translation(ctx, q[i])
+        handles.lower_u_joints[i].set_angles(ctx, ang[i])
+    # Upper joint of leg 1 undoes the leg's tilt so the platform keeps the world orientation:
+    # R_FM = Rx(-theta_2) Ry(-theta_1) in the upper joint's frames (see model.upper_joint_rotation).
+    handles.upper_u_joint.set_angles(ctx, [-ang[0, 1], -ang[0, 0]])
+    return plant.GetPositions(ctx, handles.model_instance)
+
+
+def closure_errors(handles: Puu3Handles, X_WB: list) -> tuple[float, float]:
+    """(largest loop-closure error [m], platform rotation angle [rad]) from the body poses X_WB.
+
+    The closure error of leg i is |A_i on the leg - A_i on the platform|, and the perpendicularity
+    error of its upper U joint as a length (|distance - sqrt(2) L|).
+    """
+    geom = handles.geometry
+    X_P = X_WB[int(handles.platform.index())]
+    R_P, p_P = X_P.rotation().matrix(), X_P.translation()
+    L = PERPENDICULARITY_ARM
+    worst = 0.0
+    for i in range(3):
+        X_L = X_WB[int(handles.legs[i].index())]
+        R_L, p_L = X_L.rotation().matrix(), X_L.translation()
+        A_leg = p_L + R_L[:, 2] * geom.l
+        A_plat = p_P + R_P @ (geom.r * geom.u[i])
+        gap = np.linalg.norm(A_leg - A_plat)
+        perp = abs(np.linalg.norm(A_leg + R_L[:, 1] * L - A_plat - R_P @ (L * geom.t[i])) - math.sqrt(2) * L)
+        worst = max(worst, gap, perp)
+    skew = 0.5 * np.array([R_P[2, 1] - R_P[1, 2], R_P[0, 2] - R_P[2, 0], R_P[1, 0] - R_P[0, 1]])
+    angle = math.atan2(np.linalg.norm(skew), (np.trace(R_P) - 1.0) / 2.0)  # accurate near zero
+    return worst, angle
+
+
+class PlatformObserver(LeafSystem):
+    """Validation signals from the simulator (not what a controller may use).
+
+    Input ``body_poses`` (the plant's body poses). Output ``platform_state``: platform origin
+    x_W [m] (3), largest closure error [m], platform rotation angle [rad].
+    """
+
+    def __init__(self, handles: Puu3Handles):
+        super().__init__()
+        self._handles = handles
+        self.DeclareAbstractInputPort("body_poses", handles.plant.get_body_poses_output_port().Allocate())
+        self.DeclareVectorOutputPort("platform_state", 5, self._calc)
+
+    def _calc(self, context, output):
+        X_WB = self.get_input_port(0).Eval(context)
+        X_P = X_WB[int(self._handles.platform.index())]
+        closure, angle = closure_errors(self._handles, X_WB)
+        output.SetFromVector(np.concatenate([X_P.translation(), [closure, angle]]))
+
+
+class MeasuredSliders(LeafSystem):
+    """What a real controller sees: slider positions q [m] and velocities q_dot [m/s].
+
+    Input ``plant_state`` (the plant's state for the robot); outputs ``q_measured`` (3) and
+    ``q_dot_measured`` (3), the three actuated prismatic joints in order.
+    """
+
+    def __init__(self, handles: Puu3Handles):
+        super().__init__()
+        plant = handles.plant
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        self._iq = [j.position_start() for j in handles.slider_joints]
+        self._iv = [nq + j.velocity_start() for j in handles.slider_joints]
+        self.DeclareVectorInputPort("plant_state", nq + nv)
+        self.DeclareVectorOutputPort("q_measured", 3,
+                                     lambda c, o: o.SetFromVector(self.get_input_port(0).Eval(c)[self._iq]))
+        self.DeclareVectorOutputPort("q_dot_measured", 3,
+                                     lambda c, o: o.SetFromVector(self.get_input_port(0).Eval(c)[self._iv]))

@@ -1,0 +1,58 @@
+"""Run one scenario and write its results: signals.csv, metrics.json, and a plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .metrics import integral_absolute_error, max_abs, total_effort
+from .outputs import ensure_writable_dir, write_csv, write_json
+from .scenario import load_scenario
+from .simulation import gains_of, simulate
+
+
+def run_metrics(sig) -> dict:
+    """Metrics of any run: effort, errors, and the steady-state displacement against the analytic one."""
+    s = sig.scenario
+    e = sig["xd"] - sig["x"]
+    g = gains_of(s.controller)
+    F = np.asarray(s.wrench.force_W, dtype=float)
+    expected = np.linalg.solve(g.static_stiffness, F)
+    final_disp = sig["x"][-1] - sig["xd"][-1]
+    out = {
+        "scenario": s.name,
+        "law": s.controller.law,
+        "duration_s": float(sig.t[-1]),
+        "tau_max_N": max_abs(sig["tau"]).tolist(),
+        "E_tot_N2s": total_effort(sig.t, sig["tau"]),
+        "e_max_mm": (max_abs(e) * 1e3).tolist(),
+        "iae_mm_s": (integral_absolute_error(sig.t, e) * 1e3).tolist(),
+        "final_displacement_mm": (final_disp * 1e3).tolist(),
+        "static_displacement_expected_mm": (expected * 1e3).tolist(),
+        "max_closure_error_m": float(np.max(sig["closure"])),
+        "max_platform_rotation_rad": float(np.max(sig["rotation"])),
+    }
+    if s.trajectory.kind == "trapezoid":
+        from .metrics import table3_metrics
+
+        out["table3"] = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], s.trajectory.t_ramp,
+                                       s.trajectory.t_stop, float(np.max(np.abs(s.trajectory.displacement_W))))
+    return out
+
+
+def write_run(sig, out_dir) -> Path:
+    from .plotting import plot_run
+
+    out = ensure_writable_dir(out_dir)
+    header, table = sig.columns()
+    write_csv(out / "signals.csv", header, table.tolist())
+    write_json(out / "metrics.json", run_metrics(sig))
+    plot_run(sig, out / "plot.png")
+    return out
+
+
+def run_scenario_file(path, out_dir) -> Path:
+    ensure_writable_dir(out_dir)  # fail before simulating if the folder is unusable
+    scenario = load_scenario(path)
+    return write_run(simulate(scenario), out_dir)

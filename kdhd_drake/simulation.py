@@ -1,0 +1,239 @@
+"""Build the diagram of a scenario, run it, and return its logged signals.
+
+Diagram: reference (TrajectorySource) -> ImpedanceController <- MeasuredSliders <- plant;
+controller -> plant actuation; WrenchSource -> plant applied spatial forces; PlatformObserver
+(simulator's platform pose, closure error) for validation. Every logged signal is sampled at the
+controller period Ts by a VectorLogSink from LogVectorOutput.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from .control import ImpedanceControlLaw, Puu3Kinematics
+from .errors import ConfigError, SimulationHealthError, WorkspaceError
+from .impedance import check_law, make_gains
+from .kinematics import check_pose
+from .plant import MeasuredSliders, PlatformObserver, Puu3Handles, add_3puu, set_platform_position
+from .scenario import TRAJECTORY_KINDS, Scenario, check_finite
+from .systems import ImpedanceController, WrenchSource, step_wrench
+from .trajectories import reference_trajectory, trajectory_source
+
+# Logged signals: name -> (components, unit). Column names are f"{name}_{component}_{unit}".
+SIGNALS = {
+    "xd": (("x", "y", "z"), "m"),  # reference x_d, W frame
+    "x": (("x", "y", "z"), "m"),  # measured: FK of the measured q, W frame
+    "xp": (("x", "y", "z"), "m"),  # platform origin from the simulator, W frame
+    "q": (("1", "2", "3"), "m"),
+    "tau": (("1", "2", "3"), "N"),  # actuator effort held on the plant
+    "e": (("x", "y", "z"), "m"),
+    "edot": (("x", "y", "z"), "m/s"),
+    "efrac": (("x", "y", "z"), "m/s^alpha"),  # alpha-order derivative of e
+    "F": (("x", "y", "z"), "N"),  # applied force, W frame
+    "closure": (("",), "m"),  # largest loop-closure error
+    "rotation": (("",), "rad"),  # platform rotation angle
+}
+
+
+def gains_of(controller) -> "ImpedanceGains":
+    """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22)."""
+    c = controller
+    if c.R_WP:
+        R_WP = np.asarray(c.R_WP, dtype=float)
+    else:
+        th = math.radians(c.principal_rotation_z_deg)
+        R_WP = np.array([[math.cos(th), math.sin(th), 0.0], [-math.sin(th), math.cos(th), 0.0], [0, 0, 1.0]])
+    return make_gains(
+        check_law(c.law), c.k_P, R_WP, mass=c.mass, comparison=c.comparison or None, zeta=c.zeta,
+        psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
+
+
+def validate(scenario: Scenario) -> None:
+    """Check everything that can be checked before simulating; raise ConfigError/WorkspaceError."""
+    check_finite(scenario)
+    c, p = scenario.controller, scenario.plant
+    gains_of(c)
+    if p.time_step <= 0:
+        raise ConfigError("plant.time_step", p.time_step, "a plant step in seconds > 0")
+    if p.time_step > c.Ts * (1 + 1e-12):
+        raise ConfigError("plant.time_step", p.time_step, f"a step no larger than controller.Ts = {c.Ts}")
+    ratio = c.Ts / p.time_step
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ConfigError("plant.time_step", p.time_step, f"a step that divides controller.Ts = {c.Ts}")
+    if scenario.trajectory.kind not in TRAJECTORY_KINDS:
+        raise ConfigError("trajectory.kind", scenario.trajectory.kind, f"one of {TRAJECTORY_KINDS}")
+    traj = reference_trajectory(scenario.trajectory)
+    for t in np.linspace(traj.start_time(), traj.end_time(), 401):
+        try:
+            check_pose(traj.value(t).ravel())
+        except WorkspaceError as err:
+            raise WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}") from None
+
+
+@dataclass
+class DiagramHandles:
+    """Named parts of a built diagram."""
+
+    diagram: object
+    robot: Puu3Handles
+    controller: ImpedanceController
+    observer: PlatformObserver
+    wrench: WrenchSource
+    reference: object
+    loggers: dict = field(default_factory=dict)
+
+
+def build_diagram(scenario: Scenario, meshcat=None) -> DiagramHandles:
+    """The diagram of ``scenario`` with loggers of every signal in SIGNALS (sampled at Ts)."""
+    validate(scenario)
+    builder = DiagramBuilder()
+    robot = add_3puu(builder, scenario.plant)
+    plant = robot.plant
+    gains = gains_of(scenario.controller)
+    kin = Puu3Kinematics(robot.geometry, robot.gravity_W)
+    law = ImpedanceControlLaw(gains, kin, scenario.controller.derivative, scenario.controller.history_start)
+    ctrl = builder.AddNamedSystem("controller", ImpedanceController(law, scenario.controller.actuation_delay_samples))
+    sensors = builder.AddNamedSystem("sensors", MeasuredSliders(robot))
+    builder.Connect(plant.get_state_output_port(robot.model_instance), sensors.get_input_port(0))
+    builder.Connect(sensors.GetOutputPort("q_measured"), ctrl.GetInputPort("q_measured"))
+    traj = reference_trajectory(scenario.trajectory)
+    ref = builder.AddNamedSystem("reference", trajectory_source(traj))
+    builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
+    if law.derivative == "measured_velocity":
+        ref_dot = builder.AddNamedSystem("reference_dot", trajectory_source(traj.derivative(1)))
+        builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
+        builder.Connect(sensors.GetOutputPort("q_dot_measured"), ctrl.GetInputPort("q_dot_measured"))
+    builder.Connect(ctrl.GetOutputPort("actuation"), robot.actuation_input_port)
+    w = scenario.wrench
+    wrench = builder.AddNamedSystem("wrench", WrenchSource(plant, robot.platform,
+                                                           step_wrench(w.force_W, w.torque_W, w.t_start)))
+    builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    observer = builder.AddNamedSystem("observer", PlatformObserver(robot))
+    builder.Connect(plant.get_body_poses_output_port(), observer.get_input_port(0))
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+        MeshcatVisualizer.AddToBuilder(builder, robot.scene_graph, meshcat)
+    Ts = scenario.controller.Ts
+    loggers = {
+        "xd": LogVectorOutput(ref.get_output_port(), builder, Ts),
+        "q": LogVectorOutput(sensors.GetOutputPort("q_measured"), builder, Ts),
+        "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
+        "x_ctrl": LogVectorOutput(ctrl.GetOutputPort("x_measured"), builder, Ts),
+        "e": LogVectorOutput(ctrl.GetOutputPort("error"), builder, Ts),
+        "edot": LogVectorOutput(ctrl.GetOutputPort("error_dot"), builder, Ts),
+        "efrac": LogVectorOutput(ctrl.GetOutputPort("error_frac"), builder, Ts),
+        "wrench": LogVectorOutput(wrench.GetOutputPort("force_W"), builder, Ts),
+        "platform": LogVectorOutput(observer.get_output_port(0), builder, Ts),
+    }
+    diagram = builder.Build()
+    return DiagramHandles(diagram, robot, ctrl, observer, wrench, ref, loggers)
+
+
+@dataclass
+class Signals:
+    """Logged signals of one run, sampled at t_k = k Ts, W frame, SI units.
+
+    ``data[name]`` is an array (samples x components); see SIGNALS for names and units. The
+    controller's own signals (tau, e, e^(1), e^(alpha)) are aligned with the sample that computed
+    them: row k holds what the controller computed from the measurement at t_k.
+    """
+
+    t: np.ndarray
+    data: dict
+    scenario: Scenario
+
+    def __getitem__(self, name) -> np.ndarray:
+        return self.data[name]
+
+    def columns(self) -> tuple[list[str], np.ndarray]:
+        """(header, table) with one row per sample: t_s then f"{name}_{component}_{unit}"."""
+        names = ["t_s"]
+        cols = [self.t[:, None]]
+        for name, (comps, unit) in SIGNALS.items():
+            u = unit.replace("^alpha", f"{self.scenario.controller.alpha:g}").replace("/", "_per_")
+            names += [f"{name}_{c}_{u}" if c else f"{name}_{u}" for c in comps]
+            cols.append(self.data[name].reshape(len(self.t), -1))
+        return names, np.hstack(cols)
+
+
+def _log(logger, context):
+    log = logger.FindLog(context)
+    return log.sample_times(), log.data().T
+
+
+def _health_monitor(handles: DiagramHandles, scenario: Scenario):
+    from pydrake.systems.framework import EventStatus
+
+    obs, h = handles.observer, scenario.health
+    plant = handles.robot.plant
+
+    Ts = scenario.controller.Ts
+
+    def monitor(root_context):
+        t = root_context.get_time()
+        if abs(t / Ts - round(t / Ts)) > 1e-6:  # check at the controller's samples only
+            return EventStatus.DidNothing()
+        v = obs.get_output_port(0).Eval(obs.GetMyContextFromRoot(root_context))
+        state = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root_context))
+        if not np.all(np.isfinite(state)):
+            return EventStatus.Failed(obs, f"the plant state is not finite at t = {t:.4f} s")
+        if v[3] > h.max_closure_m:
+            return EventStatus.Failed(obs, f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+                                           f"health.max_closure_m = {h.max_closure_m:g} m")
+        if v[4] > h.max_rotation_rad:
+            return EventStatus.Failed(obs, f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+                                           f"health.max_rotation_rad = {h.max_rotation_rad:g} rad")
+        return EventStatus.DidNothing()
+
+    return monitor
+
+
+def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signals:
+    """Run ``scenario`` from its start pose at rest; return its signals from 0 to its end time.
+
+    Raises SimulationHealthError if the closure error, the platform rotation or the finiteness
+    of the state crosses the scenario's health thresholds.
+    """
+    handles = handles or build_diagram(scenario)
+    diagram, robot = handles.diagram, handles.robot
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    set_platform_position(robot, robot.plant.GetMyMutableContextFromRoot(context), scenario.trajectory.start_W)
+    simulator.set_monitor(_health_monitor(handles, scenario))
+    Ts = scenario.controller.Ts
+    T = scenario.end_time
+    n_samples = int(round(T / Ts)) + 1
+    simulator.Initialize()
+    try:
+        # One sample more, so the controller's log (which lags by one sample) covers [0, T].
+        simulator.AdvanceTo(T + Ts)
+    except RuntimeError as err:
+        raise SimulationHealthError(f"scenario {scenario.name!r}: {err}") from None
+    logs = {k: _log(lg, context) for k, lg in handles.loggers.items()}
+    t = logs["q"][0][:n_samples]
+    # A periodic publish at t_k runs before the discrete updates at t_k, so the controller's
+    # outputs logged at t_{k+1} are the values it computed at t_k.
+    ctrl = lambda k: logs[k][1][1:n_samples + 1]
+    plant_side = lambda k: logs[k][1][:n_samples]
+    q = plant_side("q")
+    platform = plant_side("platform")
+    data = {
+        "xd": plant_side("xd"),
+        "x": ctrl("x_ctrl"),  # FK of q at t_k, as the controller computed it
+        "xp": platform[:, :3],
+        "q": q,
+        "tau": ctrl("tau"),
+        "e": ctrl("e"),
+        "edot": ctrl("edot"),
+        "efrac": ctrl("efrac"),
+        "F": plant_side("wrench")[:, :3],
+        "closure": platform[:, 3],
+        "rotation": platform[:, 4],
+    }
+    return Signals(t=t, data=data, scenario=scenario)
