@@ -40,12 +40,12 @@ class RobotKinematics:
     def gravity_effort(self, q, x) -> np.ndarray:
         return np.zeros(self.num_q)
 
-    def external_velocity(self, q, x, q_dot) -> np.ndarray:
-        J = self.jacobian(q, x)
+    def external_velocity(self, q, x, q_dot, J=None) -> np.ndarray:
+        J = self.jacobian(q, x) if J is None else J
         return np.linalg.solve(J, q_dot) if self.kind == "parallel" else J @ q_dot
 
-    def joint_effort(self, q, x, wrench) -> np.ndarray:
-        J = self.jacobian(q, x)
+    def joint_effort(self, q, x, wrench, J=None) -> np.ndarray:
+        J = self.jacobian(q, x) if J is None else J
         tau_g = self.gravity_effort(q, x)
         if self.kind == "parallel":
             return parallel_joint_effort(J, wrench, tau_g)
@@ -118,11 +118,12 @@ class ImpedanceControlLaw:
         if not started:
             history = self.frac.initial_history(e)
         history, e_frac = self.frac.step(history, e)
+        J = kin.jacobian(q, x)
         if self.derivative == "backward_difference":
             e_dot = backward_difference(history, self.gains.Ts)
         else:
-            x_dot = kin.external_velocity(q, x, np.asarray(q_dot, dtype=float))
+            x_dot = kin.external_velocity(q, x, np.asarray(q_dot, dtype=float), J)
             e_dot = np.asarray(x_d_dot, dtype=float) - x_dot
         wrench = impedance_wrench(self.gains, e, e_dot, e_frac)
-        tau = kin.joint_effort(q, x, wrench)
+        tau = kin.joint_effort(q, x, wrench, J)
         return history, ControllerOutput(tau=tau, x=x, e=e, e_dot=e_dot, e_frac=e_frac)

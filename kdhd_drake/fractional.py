@@ -83,7 +83,7 @@ def gl_derivative_of_constant(c, alpha: float, n: int, Ts: float):
 
 def gl_estimate(history: np.ndarray, weights: np.ndarray, Ts: float, alpha: float) -> np.ndarray:
     """x^(alpha)(k Ts) ~= Ts^-alpha sum_j w_j x((k - j) Ts)  # eq. 2 (truncated to len(weights) addends)"""
-    return np.tensordot(weights, history, axes=(0, 0)) / Ts**alpha
+    return (weights @ history) / Ts**alpha
 
 
 class GLDifferentiator:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -116,12 +117,12 @@ class ImpedanceGains:
     n: int = 10
     Ts: float = 0.005
 
-    @property
+    @cached_property
     def filter_dc_gain(self) -> float:
         """W_alpha(n) / Ts^alpha."""
         return gl_weight_sum(self.alpha, self.n) / self.Ts**self.alpha
 
-    @property
+    @cached_property
     def K_effective(self) -> np.ndarray:
         """The stiffness matrix that multiplies the error in the control law."""
         if self.law == "KDHDc":

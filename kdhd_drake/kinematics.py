@@ -65,6 +65,12 @@ class Puu3Geometry:
         return self.R * self.u
 
     @cached_property
+    def fk_matrix(self) -> np.ndarray:
+        """Inverse of the 2x2 matrix 2 rho (u_i - u_1), i = 2, 3 (horizontal parts) of the FK."""
+        U = self.u[:, :2]
+        return np.linalg.inv(2.0 * self.rho * (U[1:] - U[0]))
+
+    @cached_property
     def total_moving_mass(self) -> float:
         return self.m_platform + 3 * (self.m_leg + self.m_slider)
 
@@ -143,11 +149,10 @@ def forward_kinematics(q, geom: Puu3Geometry = DEFAULT_GEOMETRY, newton_steps: i
         raise WorkspaceError(f"q = {np.asarray(q).tolist()}: expected three finite slider positions [m]")
     rho, l = geom.rho, geom.l
     U = geom.u[:, :2]
-    A = 2.0 * rho * (U[1:] - U[0])  # 2x2: A p = b + c z
     b = q[1:] ** 2 - q[0] ** 2
     c = -2.0 * (q[1:] - q[0])
-    p0 = np.linalg.solve(A, b)
-    p1 = np.linalg.solve(A, c)
+    p0 = geom.fk_matrix @ b  # A p = b + c z with A = 2 rho (U[1:] - U[0])
+    p1 = geom.fk_matrix @ c
     w = p0 - rho * U[0]
     qa = p1 @ p1 + 1.0
     qb = 2.0 * (w @ p1 - q[0])

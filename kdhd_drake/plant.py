@@ -14,7 +14,8 @@ from pydrake.common.value import Value
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from .errors import ConfigError
 from .kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, inverse_kinematics, lower_u_angles
@@ -135,65 +136,104 @@ def joint_positions(handles: Puu3Handles, x_W) -> np.ndarray:
     return plant.GetPositions(ctx, handles.model_instance)
 
 
-def closure_errors(handles: Puu3Handles, X_WB: list) -> tuple[float, float]:
-    """(largest loop-closure error [m], platform rotation angle [rad]) from the body poses X_WB.
+def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, float, float]:
+    """(platform origin x_W [m], largest loop-closure error [m], platform rotation angle [rad]).
 
-    The closure error of leg i is |A_i on the leg - A_i on the platform|, and the perpendicularity
-    error of its upper U joint as a length (|distance - sqrt(2) L|).
+    Computed by the plant's own kinematics from the state in ``plant_context``. The closure error
+    of leg i is |A_i on the leg - A_i on the platform|, and the perpendicularity error of its
+    upper U joint as a length (|distance - sqrt(2) L|); leg 1's upper joint is a real joint, so it
+    is checked too (it must be exact).
     """
-    geom = handles.geometry
-    X_P = X_WB[int(handles.platform.index())]
-    R_P, p_P = X_P.rotation().matrix(), X_P.translation()
+    geom, plant = handles.geometry, handles.plant
+    W = plant.world_frame()
     L = PERPENDICULARITY_ARM
+    p_leg = np.array([[0.0, 0.0, geom.l], [0.0, L, geom.l]]).T  # A_i and A_i + L b_i, leg frame
     worst = 0.0
+    X_P = plant.EvalBodyPoseInWorld(plant_context, handles.platform)
+    R_P, o_P = X_P.rotation().matrix(), X_P.translation()
     for i in range(3):
-        X_L = X_WB[int(handles.legs[i].index())]
-        R_L, p_L = X_L.rotation().matrix(), X_L.translation()
-        A_leg = p_L + R_L[:, 2] * geom.l
-        A_plat = p_P + R_P @ (geom.r * geom.u[i])
-        gap = np.linalg.norm(A_leg - A_plat)
-        perp = abs(np.linalg.norm(A_leg + R_L[:, 1] * L - A_plat - R_P @ (L * geom.t[i])) - math.sqrt(2) * L)
+        a = plant.CalcPointsPositions(plant_context, handles.legs[i].body_frame(), p_leg, W)
+        b = o_P[:, None] + R_P @ np.column_stack([geom.r * geom.u[i], geom.r * geom.u[i] + L * geom.t[i]])
+        gap = np.linalg.norm(a[:, 0] - b[:, 0])
+        perp = abs(np.linalg.norm(a[:, 1] - b[:, 1]) - math.sqrt(2) * L)
         worst = max(worst, gap, perp)
     skew = 0.5 * np.array([R_P[2, 1] - R_P[1, 2], R_P[0, 2] - R_P[2, 0], R_P[1, 0] - R_P[0, 1]])
     angle = math.atan2(np.linalg.norm(skew), (np.trace(R_P) - 1.0) / 2.0)  # accurate near zero
-    return worst, angle
+    return o_P, worst, angle
 
 
 class PlatformObserver(LeafSystem):
-    """Validation signals from the simulator (not what a controller may use).
+    """Validation signals from the simulator (not what a controller may use), and a health check.
 
-    Input ``body_poses`` (the plant's body poses). Output ``platform_state``: platform origin
-    x_W [m] (3), largest closure error [m], platform rotation angle [rad].
+    Input ``plant_state`` (the plant's state). Output ``platform_state``: platform origin x_W [m]
+    (3), largest closure error [m], platform rotation angle [rad]. It evaluates the plant's
+    kinematics in a plant context of its own.
+
+    With ``check_period`` > 0 it checks, every ``check_period`` seconds, that the state is finite,
+    the closure error is at most ``max_closure_m`` and the rotation at most ``max_rotation_rad``;
+    otherwise the simulation stops (the Simulator raises RuntimeError with a message that says
+    what, when and by how much).
     """
 
-    def __init__(self, handles: Puu3Handles):
+    def __init__(self, handles: Puu3Handles, check_period: float = 0.0, max_closure_m: float = 1e-4,
+                 max_rotation_rad: float = 1e-3):
         super().__init__()
         self._handles = handles
-        self.DeclareAbstractInputPort("body_poses", handles.plant.get_body_poses_output_port().Allocate())
-        self.DeclareVectorOutputPort("platform_state", 5, self._calc)
+        plant = handles.plant
+        self._plant_context = plant.CreateDefaultContext()
+        self.DeclareVectorInputPort("plant_state", plant.num_positions() + plant.num_velocities())
+        self.DeclareVectorOutputPort("platform_state", 5, self._calc,
+                                     prerequisites_of_calc={self.get_input_port(0).ticket()})
+        self._max_closure, self._max_rotation = max_closure_m, max_rotation_rad
+        if check_period > 0:
+            self.DeclarePeriodicPublishEvent(check_period, 0.0, self._check)
 
     def _calc(self, context, output):
-        X_WB = self.get_input_port(0).Eval(context)
-        X_P = X_WB[int(self._handles.platform.index())]
-        closure, angle = closure_errors(self._handles, X_WB)
-        output.SetFromVector(np.concatenate([X_P.translation(), [closure, angle]]))
+        state = self.get_input_port(0).Eval(context)
+        if not np.all(np.isfinite(state)):
+            output.SetFromVector(np.full(5, np.nan))
+            return
+        self._handles.plant.SetPositionsAndVelocities(self._plant_context, state)
+        x, closure, angle = closure_errors(self._handles, self._plant_context)
+        output.SetFromVector(np.concatenate([x, [closure, angle]]))
+
+    def _check(self, context):
+        from pydrake.systems.framework import EventStatus
+
+        t = context.get_time()
+        v = self.get_output_port(0).Eval(context)
+        if not np.all(np.isfinite(v)):
+            return EventStatus.Failed(self, f"the plant state is not finite at t = {t:.4f} s")
+        if v[3] > self._max_closure:
+            return EventStatus.Failed(self, f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+                                            f"health.max_closure_m = {self._max_closure:g} m")
+        if v[4] > self._max_rotation:
+            return EventStatus.Failed(self, f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+                                            f"health.max_rotation_rad = {self._max_rotation:g} rad")
+        return EventStatus.Succeeded()
 
 
-class MeasuredSliders(LeafSystem):
+class MeasuredSliders(Diagram):
     """What a real controller sees: slider positions q [m] and velocities q_dot [m/s].
 
     Input ``plant_state`` (the plant's state for the robot); outputs ``q_measured`` (3) and
-    ``q_dot_measured`` (3), the three actuated prismatic joints in order.
+    ``q_dot_measured`` (3), the three actuated prismatic joints in order. Built from Drake's
+    MatrixGain (a selection matrix) and Demultiplexer, so it costs no Python per evaluation.
     """
 
     def __init__(self, handles: Puu3Handles):
         super().__init__()
         plant = handles.plant
         nq, nv = plant.num_positions(), plant.num_velocities()
-        self._iq = [j.position_start() for j in handles.slider_joints]
-        self._iv = [nq + j.velocity_start() for j in handles.slider_joints]
-        self.DeclareVectorInputPort("plant_state", nq + nv)
-        self.DeclareVectorOutputPort("q_measured", 3,
-                                     lambda c, o: o.SetFromVector(self.get_input_port(0).Eval(c)[self._iq]))
-        self.DeclareVectorOutputPort("q_dot_measured", 3,
-                                     lambda c, o: o.SetFromVector(self.get_input_port(0).Eval(c)[self._iv]))
+        select = np.zeros((6, nq + nv))
+        for k, j in enumerate(handles.slider_joints):
+            select[k, j.position_start()] = 1.0
+            select[3 + k, nq + j.velocity_start()] = 1.0
+        builder = DiagramBuilder()
+        gain = builder.AddNamedSystem("select", MatrixGain(select))
+        demux = builder.AddNamedSystem("split", Demultiplexer([3, 3]))
+        builder.Connect(gain.get_output_port(), demux.get_input_port())
+        builder.ExportInput(gain.get_input_port(), "plant_state")
+        builder.ExportOutput(demux.get_output_port(0), "q_measured")
+        builder.ExportOutput(demux.get_output_port(1), "q_dot_measured")
+        builder.BuildInto(self)

@@ -91,34 +91,51 @@ class DiagramHandles:
 
 def build_diagram(scenario: Scenario, meshcat=None) -> DiagramHandles:
     """The diagram of ``scenario`` with loggers of every signal in SIGNALS (sampled at Ts)."""
-    validate(scenario)
     builder = DiagramBuilder()
+    handles = add_scenario(builder, scenario, meshcat=meshcat)
+    handles.diagram = builder.Build()
+    return handles
+
+
+def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", meshcat=None) -> DiagramHandles:
+    """Add everything of ``scenario`` to ``builder`` (system names start with ``prefix``).
+
+    Returns the handles with ``diagram = None``; several scenarios can share one builder (each
+    gets its own plant and SceneGraph), e.g. to show two controllers side by side in Meshcat.
+    """
+    validate(scenario)
     robot = add_3puu(builder, scenario.plant)
     plant = robot.plant
     gains = gains_of(scenario.controller)
     kin = Puu3Kinematics(robot.geometry, robot.gravity_W)
     law = ImpedanceControlLaw(gains, kin, scenario.controller.derivative, scenario.controller.history_start)
-    ctrl = builder.AddNamedSystem("controller", ImpedanceController(law, scenario.controller.actuation_delay_samples))
-    sensors = builder.AddNamedSystem("sensors", MeasuredSliders(robot))
+    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(law, scenario.controller.actuation_delay_samples))
+    sensors = builder.AddNamedSystem(prefix + "sensors", MeasuredSliders(robot))
     builder.Connect(plant.get_state_output_port(robot.model_instance), sensors.get_input_port(0))
     builder.Connect(sensors.GetOutputPort("q_measured"), ctrl.GetInputPort("q_measured"))
     traj = reference_trajectory(scenario.trajectory)
-    ref = builder.AddNamedSystem("reference", trajectory_source(traj))
+    ref = builder.AddNamedSystem(prefix + "reference", trajectory_source(traj))
     builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
     if law.derivative == "measured_velocity":
-        ref_dot = builder.AddNamedSystem("reference_dot", trajectory_source(traj.derivative(1)))
+        ref_dot = builder.AddNamedSystem(prefix + "reference_dot", trajectory_source(traj.derivative(1)))
         builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
         builder.Connect(sensors.GetOutputPort("q_dot_measured"), ctrl.GetInputPort("q_dot_measured"))
     builder.Connect(ctrl.GetOutputPort("actuation"), robot.actuation_input_port)
     w = scenario.wrench
-    wrench = builder.AddNamedSystem("wrench", WrenchSource(plant, robot.platform,
+    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, robot.platform,
                                                            step_wrench(w.force_W, w.torque_W, w.t_start)))
-    builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    observer = builder.AddNamedSystem("observer", PlatformObserver(robot))
-    builder.Connect(plant.get_body_poses_output_port(), observer.get_input_port(0))
+    if np.any(w.force_W) or np.any(w.torque_W):  # a zero wrench need not cost a call every step
+        builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    h = scenario.health
+    observer = builder.AddNamedSystem(prefix + "observer", PlatformObserver(
+        robot, scenario.controller.Ts, h.max_closure_m, h.max_rotation_rad))
+    builder.Connect(plant.get_state_output_port(), observer.get_input_port(0))
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
-        MeshcatVisualizer.AddToBuilder(builder, robot.scene_graph, meshcat)
+        from pydrake.geometry import MeshcatVisualizerParams
+
+        params = MeshcatVisualizerParams(prefix=f"drake/{prefix.rstrip('_/') or 'robot'}")
+        MeshcatVisualizer.AddToBuilder(builder, robot.scene_graph, meshcat, params)
     Ts = scenario.controller.Ts
     loggers = {
         "xd": LogVectorOutput(ref.get_output_port(), builder, Ts),
@@ -131,8 +148,7 @@ def build_diagram(scenario: Scenario, meshcat=None) -> DiagramHandles:
         "wrench": LogVectorOutput(wrench.GetOutputPort("force_W"), builder, Ts),
         "platform": LogVectorOutput(observer.get_output_port(0), builder, Ts),
     }
-    diagram = builder.Build()
-    return DiagramHandles(diagram, robot, ctrl, observer, wrench, ref, loggers)
+    return DiagramHandles(None, robot, ctrl, observer, wrench, ref, loggers)
 
 
 @dataclass
@@ -167,33 +183,6 @@ def _log(logger, context):
     return log.sample_times(), log.data().T
 
 
-def _health_monitor(handles: DiagramHandles, scenario: Scenario):
-    from pydrake.systems.framework import EventStatus
-
-    obs, h = handles.observer, scenario.health
-    plant = handles.robot.plant
-
-    Ts = scenario.controller.Ts
-
-    def monitor(root_context):
-        t = root_context.get_time()
-        if abs(t / Ts - round(t / Ts)) > 1e-6:  # check at the controller's samples only
-            return EventStatus.DidNothing()
-        v = obs.get_output_port(0).Eval(obs.GetMyContextFromRoot(root_context))
-        state = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root_context))
-        if not np.all(np.isfinite(state)):
-            return EventStatus.Failed(obs, f"the plant state is not finite at t = {t:.4f} s")
-        if v[3] > h.max_closure_m:
-            return EventStatus.Failed(obs, f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
-                                           f"health.max_closure_m = {h.max_closure_m:g} m")
-        if v[4] > h.max_rotation_rad:
-            return EventStatus.Failed(obs, f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
-                                           f"health.max_rotation_rad = {h.max_rotation_rad:g} rad")
-        return EventStatus.DidNothing()
-
-    return monitor
-
-
 def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signals:
     """Run ``scenario`` from its start pose at rest; return its signals from 0 to its end time.
 
@@ -205,7 +194,6 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     set_platform_position(robot, robot.plant.GetMyMutableContextFromRoot(context), scenario.trajectory.start_W)
-    simulator.set_monitor(_health_monitor(handles, scenario))
     Ts = scenario.controller.Ts
     T = scenario.end_time
     n_samples = int(round(T / Ts)) + 1

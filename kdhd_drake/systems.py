@@ -48,12 +48,12 @@ class ImpedanceController(LeafSystem):
         self._effort = self.DeclareDiscreteState((actuation_delay_samples + 1) * nq)
         self._diag = self.DeclareDiscreteState(4 * nx)
         self._started = self.DeclareDiscreteState(1)
-        self.DeclareVectorInputPort("q_measured", nq)
-        self.DeclareVectorInputPort("x_desired", nx)
+        self._q_port = self.DeclareVectorInputPort("q_measured", nq)
+        self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
         if self._use_velocity:
-            self.DeclareVectorInputPort("q_dot_measured", nq)
-            self.DeclareVectorInputPort("x_desired_dot", nx)
+            self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
+            self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", nx)
         self.DeclarePeriodicDiscreteUpdateEvent(law.gains.Ts, 0.0, self._update)
         self.DeclareVectorOutputPort(
             "actuation", nq,
@@ -74,12 +74,12 @@ class ImpedanceController(LeafSystem):
         rows, nx = law.history_shape
         history = context.get_discrete_state(self._history).value().reshape(rows, nx)
         started = context.get_discrete_state(self._started).value()[0] > 0.5
-        q = self.GetInputPort("q_measured").Eval(context)
-        x_d = self.GetInputPort("x_desired").Eval(context)
+        q = self._q_port.Eval(context)
+        x_d = self._xd_port.Eval(context)
         q_dot = x_d_dot = None
         if self._use_velocity:
-            q_dot = self.GetInputPort("q_dot_measured").Eval(context)
-            x_d_dot = self.GetInputPort("x_desired_dot").Eval(context)
+            q_dot = self._qdot_port.Eval(context)
+            x_d_dot = self._xddot_port.Eval(context)
         history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
         discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         pipeline = context.get_discrete_state(self._effort).value()
@@ -105,6 +105,7 @@ class WrenchSource(LeafSystem):
         self._body_index = body.index()
         self._fn = wrench_fn
         self._p = np.asarray(p_BoBq_B, dtype=float)
+        self._last_key, self._last_value = None, None
         self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: plant.get_applied_spatial_force_input_port().Allocate(),
             self._calc_spatial)
@@ -116,11 +117,14 @@ class WrenchSource(LeafSystem):
 
     def _calc_spatial(self, context, output):
         w = self.wrench(context.get_time())
-        f = ExternallyAppliedSpatialForce()
-        f.body_index = self._body_index
-        f.p_BoBq_B = self._p
-        f.F_Bq_W = SpatialForce(tau=w[3:], f=w[:3])
-        output.set_value([f])
+        key = w.tobytes()
+        if key != self._last_key:  # most wrenches are piecewise constant: rebuild only on change
+            f = ExternallyAppliedSpatialForce()
+            f.body_index = self._body_index
+            f.p_BoBq_B = self._p
+            f.F_Bq_W = SpatialForce(tau=w[3:], f=w[:3])
+            self._last_value, self._last_key = [f], key
+        output.set_value(self._last_value)
 
     def _calc_vector(self, context, output):
         output.SetFromVector(self.wrench(context.get_time()))
