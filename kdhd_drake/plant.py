@@ -8,6 +8,7 @@ constraint per leg.
 import math
 from typing import Optional
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from pydrake.common.value import Value
@@ -60,14 +61,27 @@ class Puu3Handles:
     def actuation_input_port(self):
         return self.plant.get_actuation_input_port(self.model_instance)
 
+    @cached_property
+    def closure_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Points the closure is checked at: A_i and A_i + L b_i in the leg frame (3 x 2); A_i and
+        A_i + L t_i of the three legs in the platform frame (3 x 6)."""
+        geom, L = self.geometry, PERPENDICULARITY_ARM
+        p_leg = np.array([[0.0, 0.0, geom.l], [0.0, L, geom.l]]).T
+        p_plat = np.column_stack([c for i in range(3)
+                                  for c in (geom.r * geom.u[i], geom.r * geom.u[i] + L * geom.t[i])])
+        return p_leg, p_plat
+
     @property
     def gravity_W(self) -> np.ndarray:
         return GRAVITY_W if self.config.gravity else np.zeros(3)
 
 
 def add_3puu(builder: DiagramBuilder, config: Optional[PlantConfig] = None,
-             geom: Puu3Geometry = DEFAULT_GEOMETRY) -> Puu3Handles:
-    """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``."""
+             geom: Puu3Geometry = DEFAULT_GEOMETRY, prefix: str = "") -> Puu3Handles:
+    """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``.
+
+    ``prefix`` starts the names of the plant and SceneGraph systems (for several robots in one builder).
+    """
     config = config or PlantConfig()
     if config.leg_inertia not in LEG_INERTIA_MODELS:
         raise ConfigError("leg_inertia", config.leg_inertia, f"one of {LEG_INERTIA_MODELS}")
@@ -78,6 +92,9 @@ def add_3puu(builder: DiagramBuilder, config: Optional[PlantConfig] = None,
         MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
                              use_sampled_output_ports=False),
         builder)
+    if prefix:
+        plant.set_name(prefix + "plant")
+        scene_graph.set_name(prefix + "scene_graph")
     (instance,) = Parser(plant).AddModels(str(SDF_PATHS[config.leg_inertia]))
     plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if config.gravity else np.zeros(3))
     platform = plant.GetBodyByName("platform", instance)
@@ -144,21 +161,18 @@ def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, flo
     upper U joint as a length (|distance - sqrt(2) L|); leg 1's upper joint is a real joint, so it
     is checked too (it must be exact).
     """
-    geom, plant = handles.geometry, handles.plant
+    plant = handles.plant
     W = plant.world_frame()
     L = PERPENDICULARITY_ARM
-    p_leg = np.array([[0.0, 0.0, geom.l], [0.0, L, geom.l]]).T  # A_i and A_i + L b_i, leg frame
-    worst = 0.0
+    p_leg, p_plat = handles.closure_points
     X_P = plant.EvalBodyPoseInWorld(plant_context, handles.platform)
     R_P, o_P = X_P.rotation().matrix(), X_P.translation()
-    for i in range(3):
-        a = plant.CalcPointsPositions(plant_context, handles.legs[i].body_frame(), p_leg, W)
-        b = o_P[:, None] + R_P @ np.column_stack([geom.r * geom.u[i], geom.r * geom.u[i] + L * geom.t[i]])
-        gap = np.linalg.norm(a[:, 0] - b[:, 0])
-        perp = abs(np.linalg.norm(a[:, 1] - b[:, 1]) - math.sqrt(2) * L)
-        worst = max(worst, gap, perp)
+    on_platform = o_P[:, None] + R_P @ p_plat
+    on_legs = np.hstack([plant.CalcPointsPositions(plant_context, leg.body_frame(), p_leg, W) for leg in handles.legs])
+    dist = np.sqrt(np.sum((on_legs - on_platform) ** 2, axis=0))  # columns: A_i, then A_i + L(b_i | t_i)
+    worst = max(float(np.max(dist[0::2])), float(np.max(np.abs(dist[1::2] - math.sqrt(2) * L))))
     skew = 0.5 * np.array([R_P[2, 1] - R_P[1, 2], R_P[0, 2] - R_P[2, 0], R_P[1, 0] - R_P[0, 1]])
-    angle = math.atan2(np.linalg.norm(skew), (np.trace(R_P) - 1.0) / 2.0)  # accurate near zero
+    angle = math.atan2(math.sqrt(skew @ skew), (R_P[0, 0] + R_P[1, 1] + R_P[2, 2] - 1.0) / 2.0)  # accurate near 0
     return o_P, worst, angle
 
 

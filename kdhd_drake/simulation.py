@@ -104,7 +104,7 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
     gets its own plant and SceneGraph), e.g. to show two controllers side by side in Meshcat.
     """
     validate(scenario)
-    robot = add_3puu(builder, scenario.plant)
+    robot = add_3puu(builder, scenario.plant, prefix=prefix)
     plant = robot.plant
     gains = gains_of(scenario.controller)
     kin = Puu3Kinematics(robot.geometry, robot.gravity_W)
@@ -199,14 +199,16 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
     n_samples = int(round(T / Ts)) + 1
     simulator.Initialize()
     try:
-        # One sample more, so the controller's log (which lags by one sample) covers [0, T].
-        simulator.AdvanceTo(T + Ts)
+        # One sample more, so the controller's log (which lags by one sample) covers [0, T]; the
+        # half sample keeps the publish at T + Ts inside the run whatever the round-off.
+        simulator.AdvanceTo(T + 1.5 * Ts)
     except RuntimeError as err:
         raise SimulationHealthError(f"scenario {scenario.name!r}: {err}") from None
     logs = {k: _log(lg, context) for k, lg in handles.loggers.items()}
     t = logs["q"][0][:n_samples]
     # A periodic publish at t_k runs before the discrete updates at t_k, so the controller's
-    # outputs logged at t_{k+1} are the values it computed at t_k.
+    # diagnostics (from its state) logged at t_{k+1} are the values it computed at t_k; its
+    # actuation output at t_k is already tau_k (see ImpedanceController's timing).
     ctrl = lambda k: logs[k][1][1:n_samples + 1]
     plant_side = lambda k: logs[k][1][:n_samples]
     q = plant_side("q")
@@ -216,7 +218,7 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
         "x": ctrl("x_ctrl"),  # FK of q at t_k, as the controller computed it
         "xp": platform[:, :3],
         "q": q,
-        "tau": ctrl("tau"),
+        "tau": plant_side("tau"),
         "e": ctrl("e"),
         "edot": ctrl("edot"),
         "efrac": ctrl("efrac"),
@@ -224,4 +226,5 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
         "closure": platform[:, 3],
         "rotation": platform[:, 4],
     }
+    assert all(len(v) == n_samples for v in data.values()), {k: len(v) for k, v in data.items()}
     return Signals(t=t, data=data, scenario=scenario)

@@ -19,18 +19,22 @@ class ImpedanceController(LeafSystem):
 
     Input ports: ``q_measured`` (num_q), ``x_desired`` (num_x, W frame); with the
     ``measured_velocity`` derivative also ``q_dot_measured`` and ``x_desired_dot``.
-    Output ports: ``actuation`` (num_q, the held effort), and for logging ``x_measured``,
+    Output ports: ``actuation`` (num_q, the effort on the plant), and for logging ``x_measured``,
     ``error``, ``error_dot``, ``error_frac`` (num_x each, W frame, the values of the last sample).
 
     Discrete state (one group each): the error history ((n + 1) x num_x, newest first; it also
-    serves the backward difference), the effort pipeline ((delay + 1) x num_q), the last sample's
-    diagnostics (4 x num_x: x, e, e^(1), e^(alpha)) and a started flag.
+    serves the backward difference), the effort pipeline (m + 1 efforts, newest first, for an
+    actuation delay of m samples), the last sample's diagnostics (4 x num_x: x, e, e^(1),
+    e^(alpha)) and the index k of the last sample (-1 before the first).
 
-    Timing: a periodic update every ``Ts`` from t = 0 samples the inputs at t_k = k Ts and stores
-    tau_k. Drake updates all discrete states at t_k simultaneously from the values before t_k, so a
-    discrete plant stepping from t_k still sees tau_{k-1}: tau_k acts on the plant from t_k + h
-    (h = plant step) to t_{k+1} + h. With ``actuation_delay_samples = m`` it acts one m Ts later.
-    The timing is the same for every law.
+    Timing (the same for every law): the controller samples its inputs at t_k = k Ts and the effort
+    tau_k computed from them acts on the plant on [t_k + m Ts, t_{k+1} + m Ts), m =
+    ``actuation_delay_samples`` (default 0): an ideal sampler and zero-order hold. Drake updates all
+    discrete states at t_k from the values before t_k, so a discrete plant stepping from t_k would
+    see the previous effort if the output came from the state alone; instead, at a sample instant
+    not yet processed, ``actuation`` computes tau_k from the inputs (the measured q at t_k, which
+    the plant's state output gives without feedthrough from its actuation input). That sample is
+    a cached output (``sample``), so the periodic update at t_k stores the very same result.
     """
 
     def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0):
@@ -43,22 +47,22 @@ class ImpedanceController(LeafSystem):
         nq, nx = kin.num_q, kin.num_x
         self._nq, self._nx = nq, nx
         self._delay = actuation_delay_samples
+        self._Ts = law.gains.Ts
         rows, _ = law.history_shape
         self._history = self.DeclareDiscreteState(rows * nx)
         self._effort = self.DeclareDiscreteState((actuation_delay_samples + 1) * nq)
         self._diag = self.DeclareDiscreteState(4 * nx)
-        self._started = self.DeclareDiscreteState(1)
+        self._last_k = self.DeclareDiscreteState(np.array([-1.0]))
         self._q_port = self.DeclareVectorInputPort("q_measured", nq)
         self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
         if self._use_velocity:
             self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
             self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", nx)
-        self.DeclarePeriodicDiscreteUpdateEvent(law.gains.Ts, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "actuation", nq,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._effort).value()[-nq:]),
-            prerequisites_of_calc={self.discrete_state_ticket(self._effort)})
+        self.DeclarePeriodicDiscreteUpdateEvent(self._Ts, 0.0, self._update)
+        self._sample_port = self.DeclareAbstractOutputPort(
+            "sample", lambda: AbstractValue.Make((np.zeros(0), None)), self._calc_sample)
+        self.DeclareVectorOutputPort("actuation", nq, self._calc_actuation)
         for k, name in enumerate(("x_measured", "error", "error_dot", "error_frac")):
             self.DeclareVectorOutputPort(
                 name, nx,
@@ -69,26 +73,46 @@ class ImpedanceController(LeafSystem):
     def law(self) -> ImpedanceControlLaw:
         return self._law
 
-    def _update(self, context, discrete_state):
+    def _pending_sample(self, context) -> bool:
+        """True at a sample instant t_k whose update has not run yet."""
+        r = context.get_time() / self._Ts
+        k = round(r)
+        return abs(r - k) < 1e-6 and k > context.get_discrete_state(self._last_k).value()[0]
+
+    def _calc_sample(self, context, output):
+        """(new history, ControllerOutput) of a sample taken now."""
         law = self._law
         rows, nx = law.history_shape
         history = context.get_discrete_state(self._history).value().reshape(rows, nx)
-        started = context.get_discrete_state(self._started).value()[0] > 0.5
-        q = self._q_port.Eval(context)
-        x_d = self._xd_port.Eval(context)
+        started = context.get_discrete_state(self._last_k).value()[0] >= 0
         q_dot = x_d_dot = None
         if self._use_velocity:
             q_dot = self._qdot_port.Eval(context)
             x_d_dot = self._xddot_port.Eval(context)
-        history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
+        output.set_value(law.step(history, started, self._q_port.Eval(context), self._xd_port.Eval(context),
+                                  q_dot, x_d_dot))
+
+    def _calc_actuation(self, context, output):
+        pipeline = context.get_discrete_state(self._effort).value()
+        m, nq = self._delay, self._nq
+        if self._pending_sample(context):
+            # The pipeline after this sample's update, without waiting for it.
+            if m == 0:
+                output.SetFromVector(self._sample_port.Eval(context)[1].tau)
+            else:
+                output.SetFromVector(pipeline[(m - 1) * nq:m * nq])
+        else:
+            output.SetFromVector(pipeline[m * nq:(m + 1) * nq])
+
+    def _update(self, context, discrete_state):
+        history, out = self._sample_port.Eval(context)
         discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         pipeline = context.get_discrete_state(self._effort).value()
-        # Pipeline: newest first; the output reads the last slot.
         new = np.concatenate([out.tau, pipeline[:-self._nq]]) if self._delay else out.tau
         discrete_state.get_mutable_vector(self._effort).SetFromVector(new)
         discrete_state.get_mutable_vector(self._diag).SetFromVector(
             np.concatenate([out.x, out.e, out.e_dot, out.e_frac]))
-        discrete_state.get_mutable_vector(self._started).SetFromVector([1.0])
+        discrete_state.get_mutable_vector(self._last_k).SetFromVector([round(context.get_time() / self._Ts)])
         return EventStatus.Succeeded()
 
 

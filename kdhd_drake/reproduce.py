@@ -1,0 +1,288 @@
+"""``kdhd-drake reproduce``: the paper's case studies A, B, C, its Table 3 and Figures 1, 4–11.
+
+Everything is written to a staging folder next to ``out`` and swapped in only when complete, so
+a failed or interrupted run leaves no half-written results and never mixes two runs in one folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from . import cases
+from .errors import ConfigError
+from .fractional import gl_weight_sum
+from .metrics import TABLE3_COLUMNS, table3_metrics
+from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
+from .paper import CLAIMS, METRIC_GROUPS, TABLE3
+
+MARKER = ".kdhd-reproduce"
+COMPARISONS = ("I", "II", "III")
+RAMPS = (0.5, 1.0)
+LAWS_A = ("KD", "KDHD")
+LAWS_BC = ("KD", "KDHD", "KDHDc")
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One reading of how the paper's Table 3 was computed."""
+
+    key: str
+    label: str
+    leg_inertia: str = "thin_rod"
+    n_kdhd: int = 10  # eq. 2 memory n: n + 1 terms
+    delay_kd_fast: int = 0  # extra actuation delay [samples] in the KD rows with t_ramp = 0.5 s
+    delay_other: int = 0  # extra actuation delay [samples] in every other row
+    tau1_kdhd: str = "max_abs"  # tau_1 column of the KDHD rows: "max_abs" or "max_positive"
+
+    def scenario(self, comparison, law, t_ramp, k=1e3):
+        fast_kd = law == "KD" and t_ramp == 0.5
+        return cases.case_a(comparison, law, t_ramp, k, leg_inertia=self.leg_inertia,
+                            n=self.n_kdhd if law != "KD" else 10,  # n does not enter KD
+                            actuation_delay_samples=self.delay_kd_fast if fast_kd else self.delay_other)
+
+
+AS_WRITTEN = Reading("as_written", "paper as written: thin-rod legs, n = 10 (11 terms), max |tau_i|, no extra delay")
+BEST = Reading("best", "best-supported: point-mass legs, n = 9 (10 terms), KDHD tau_1 = largest positive, "
+                       "one extra sample of delay in the KD t_ramp = 0.5 s rows", "point_mass", 9, 1, 0, "max_positive")
+SENSITIVITY = [
+    AS_WRITTEN,
+    Reading("point_mass", "as written + legs as point masses at mid-length", leg_inertia="point_mass"),
+    Reading("n9", "as written + n = 9 (10 terms) in KDHD", n_kdhd=9),
+    Reading("tau1_pos", "as written + KDHD tau_1 column = largest positive tau_1", tau1_kdhd="max_positive"),
+    Reading("delay_all", "as written + one extra sample of actuation delay in every row", delay_kd_fast=1, delay_other=1),
+    Reading("delay_kd_fast", "as written + one extra sample of delay in the KD t_ramp = 0.5 s rows only", delay_kd_fast=1),
+    BEST,
+]
+
+
+def _run_key(s):
+    c, p = s.controller, s.plant
+    return (s.name, p.leg_inertia, p.time_step, c.n, c.actuation_delay_samples, tuple(s.wrench.force_W))
+
+
+def _simulate(scenario):
+    from .simulation import simulate
+
+    return simulate(scenario)
+
+
+class Progress:
+    """One line per finished run: count, elapsed, estimated remaining."""
+
+    def __init__(self, total, stream=sys.stderr):
+        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
+
+    def tick(self, label):
+        self.done += 1
+        el = time.perf_counter() - self.t0
+        left = el / self.done * (self.total - self.done)
+        self.stream.write(f"[{self.done:3d}/{self.total}] {el:6.1f} s elapsed, ~{left:5.1f} s left  {label}\n")
+        self.stream.flush()
+
+
+def run_all(scenarios, jobs=None, progress=True):
+    """Simulate the unique scenarios in parallel; return {run key: Signals}."""
+    unique = {}
+    for s in scenarios:
+        unique.setdefault(_run_key(s), s)
+    jobs = jobs or os.cpu_count() or 1
+    bar = Progress(len(unique)) if progress else None
+    results = {}
+    # Longest runs first keeps both cores busy to the end.
+    order = sorted(unique.items(), key=lambda kv: -kv[1].end_time)
+    if jobs == 1:
+        for key, s in order:
+            results[key] = _simulate(s)
+            bar and bar.tick(s.name)
+        return results
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(_simulate, s): (key, s) for key, s in order}
+        from concurrent.futures import as_completed
+
+        for fut in as_completed(futures):
+            key, s = futures[fut]
+            results[key] = fut.result()
+            bar and bar.tick(s.name)
+    return results
+
+
+def table3_rows(reading, results):
+    rows = []
+    for (comp, law, t_ramp) in TABLE3:
+        s = reading.scenario(comp, law, t_ramp)
+        sig = results[_run_key(s)]
+        m = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], t_ramp, s.trajectory.t_stop,
+                           tau1_reading=reading.tau1_kdhd if law == "KDHD" else "max_abs")
+        rows.append({"comparison": comp, "law": law, "t_ramp_s": t_ramp, **m})
+    return rows
+
+
+def differences(rows):
+    """Percent difference of every cell from Table 3: (ours - paper)/paper * 100."""
+    out = []
+    for r in rows:
+        paper = TABLE3[(r["comparison"], r["law"], r["t_ramp_s"])]
+        out.append([(r[c] - p) / p * 100.0 for c, p in zip(TABLE3_COLUMNS, paper)])
+    return np.array(out)
+
+
+def group_summary(diff):
+    idx = {c: i for i, c in enumerate(TABLE3_COLUMNS)}
+    return {g: float(np.mean(np.abs(diff[:, [idx[c] for c in cols]]))) for g, cols in METRIC_GROUPS.items()}
+
+
+def kdhd_vs_kd(rows_or_table):
+    """The paper's averaged claims: mean over the six cases (and axes/motors) of (KDHD - KD)/KD [%]."""
+    get = (lambda comp, law, tr: rows_or_table[(comp, law, tr)]) if isinstance(rows_or_table, dict) else \
+        (lambda comp, law, tr: [next(r for r in rows_or_table if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, law, tr))[c]
+                                for c in TABLE3_COLUMNS])
+    idx = {c: i for i, c in enumerate(TABLE3_COLUMNS)}
+    out = {}
+    for g, cols in METRIC_GROUPS.items():
+        vals = []
+        for comp in COMPARISONS:
+            for tr in RAMPS:
+                kd, hd = np.array(get(comp, "KD", tr)), np.array(get(comp, "KDHD", tr))
+                vals += [(hd[idx[c]] - kd[idx[c]]) / kd[idx[c]] * 100.0 for c in cols]
+        out[g] = float(np.mean(vals))
+    return out
+
+
+def claim_checks(rows):
+    """The paper's qualitative claims about KDHD vs KD, checked case by case."""
+    def pairs():
+        for comp in COMPARISONS:
+            for tr in RAMPS:
+                kd = next(r for r in rows if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, "KD", tr))
+                hd = next(r for r in rows if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, "KDHD", tr))
+                yield comp, tr, kd, hd
+
+    def count(cols, better):
+        n = ok = 0
+        fails = []
+        for comp, tr, kd, hd in pairs():
+            for c in cols:
+                n += 1
+                if better(hd[c], kd[c]):
+                    ok += 1
+                else:
+                    fails.append(f"{comp}/{tr:g} s {c}")
+        return ok, n, fails
+
+    return {
+        "KDHD has lower IAE on every axis in all six cases": count(METRIC_GROUPS["IAE"], lambda a, b: a < b),
+        "KDHD has lower maximum force on every motor in all six cases": count(METRIC_GROUPS["max motor force"], lambda a, b: a < b),
+        "KDHD has higher total effort in all six cases": count(METRIC_GROUPS["total effort"], lambda a, b: a > b),
+        "KDHD has lower maximum error (in most, not all, cells)": count(METRIC_GROUPS["maximum error"], lambda a, b: a < b),
+        "KDHD has lower settling time (in general)": count(METRIC_GROUPS["settling time"], lambda a, b: a < b),
+    }
+
+
+def _steady_rows(results, steady_specs):
+    from .simulation import gains_of
+
+    rows = []
+    for case, label, s in steady_specs:
+        sig = results[_run_key(s)]
+        g = gains_of(s.controller)
+        F = np.asarray(s.wrench.force_W, dtype=float)
+        # Analytic: K^-1 F for KD and KDHDc, (K + W/Ts^alpha HD)^-1 F for KDHD.
+        expected = np.linalg.solve(g.static_stiffness, F)
+        disp = sig["x"][-1] - sig["xd"][-1]
+        for j, axis in enumerate("xyz"):
+            rows.append([case, s.controller.law, *F, axis, disp[j] * 1e3, expected[j] * 1e3])
+    return rows
+
+
+def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
+    """Run everything and write it to ``out``; return the folder."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
+        raise ConfigError("--out", str(out), "a new or empty folder, or one written by an earlier reproduce")
+    parent = ensure_writable_dir(out.parent if str(out.parent) else Path("."))
+    stage = Path(parent) / f".{out.name}.partial-{os.getpid()}"
+    if stage.exists():
+        shutil.rmtree(stage)
+    stage.mkdir()
+    t0 = time.perf_counter()
+    try:
+        summary = _reproduce_into(stage, jobs, animation, progress)
+        summary["wall_time_s"] = time.perf_counter() - t0
+        write_json(stage / "run.json", summary)
+        atomic_write_text(stage / MARKER, "written by kdhd-drake reproduce\n")
+        if out.exists():
+            old = Path(parent) / f".{out.name}.old-{os.getpid()}"
+            out.rename(old)
+            stage.rename(out)
+            shutil.rmtree(old)
+        else:
+            stage.rename(out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    if progress:
+        print(f"kdhd-drake reproduce: wrote {out}/ in {time.perf_counter() - t0:.1f} s "
+              f"(report: {out / 'report.md'})", file=sys.stderr)
+    return out
+
+
+def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
+    from . import figures
+
+    case_a_runs = [r.scenario(c, law, tr) for r in SENSITIVITY for (c, law, tr) in TABLE3]
+    k1e4 = [cases.case_a("I", law, 0.5, 1e4) for law in LAWS_A]
+    steady = [("B", "B", cases.case_b(law)) for law in LAWS_BC]
+    steady += [("C", f, cases.case_c(law, f)) for f in cases.CASE_C_FORCES for law in LAWS_BC]
+    results = run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress)
+
+    tables = {r.key: table3_rows(r, results) for r in SENSITIVITY}
+    header = ["comparison", "law", "t_ramp_s", *TABLE3_COLUMNS]
+    for name, key in (("table3.csv", "as_written"), ("table3_best.csv", "best")):
+        write_csv(stage / name, header, [[r[c] for c in header] for r in tables[key]])
+    steady_rows = _steady_rows(results, steady)
+    write_csv(stage / "steady_state.csv",
+              ["case", "law", "force_x_N", "force_y_N", "force_z_N", "axis", "displacement_mm", "expected_mm"],
+              steady_rows)
+
+    # Figures.
+    get = lambda s: results[_run_key(s)]
+    figs = {}
+    figs["fig01"] = figures.figure1(stage)
+    a_kd, a_hd = (get(AS_WRITTEN.scenario("I", law, 0.5)) for law in LAWS_A)
+    figs.update(figures.case_a_figures(stage, [a_kd, a_hd], [get(s) for s in k1e4]))
+    figs.update(figures.case_b_figures(stage, [get(s) for _, _, s in steady[:3]]))
+    figs.update(figures.case_c_figures(stage, {f: [get(s) for c, ff, s in steady if ff == f]
+                                               for f in cases.CASE_C_FORCES}))
+    figs["table3_diff"] = figures.table3_difference_map(
+        stage, {r.label: differences(tables[r.key]) for r in (AS_WRITTEN, BEST)})
+    if animation:
+        from .animation import record_case_a
+
+        figs["animation"] = record_case_a(stage / "case_a.html")
+
+    from .report import write_report
+
+    write_report(stage, tables, steady_rows, figs, SENSITIVITY)
+    diff_w, diff_b = differences(tables["as_written"]), differences(tables["best"])
+    return {
+        "runs": len(results),
+        "as_written_mean_abs_diff_pct": group_summary(diff_w),
+        "as_written_worst_cell_pct": float(np.max(np.abs(diff_w))),
+        "best_mean_abs_diff_pct": group_summary(diff_b),
+        "best_worst_cell_pct": float(np.max(np.abs(diff_b))),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+    }

@@ -1,0 +1,67 @@
+"""The controller system: timing, alignment of logs, and equivalence with the pure law."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from kdhd_drake import cases
+from kdhd_drake.control import ImpedanceControlLaw, Puu3Kinematics
+from kdhd_drake.errors import ConfigError
+from kdhd_drake.plant import set_platform_position
+from kdhd_drake.simulation import build_diagram, gains_of, simulate
+from kdhd_drake.systems import ImpedanceController
+
+
+@pytest.mark.parametrize("law", ["KD", "KDHD", "KDHDc"])
+def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law):
+    # Independent path: feed the logged q(t_k), x_d(t_k) to a fresh pure-NumPy law sample by sample.
+    s = cases.with_changes(cases.case_a("II", law, 0.5), duration=1.0)
+    sig = simulate(s)
+    replay = ImpedanceControlLaw(gains_of(s.controller), Puu3Kinematics())
+    history = np.zeros(replay.history_shape)
+    for k in range(len(sig.t)):
+        history, out = replay.step(history, k > 0, sig["q"][k], sig["xd"][k])
+        np.testing.assert_allclose(sig["tau"][k], out.tau, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(sig["efrac"][k], out.e_frac, rtol=1e-12, atol=1e-15)
+    assert np.max(np.abs(sig["tau"])) > 5.0  # the run really moved
+
+
+def _first_motion_time(delay):
+    # A step error at t = 0: the reference starts 1 cm away from the platform.
+    s = cases.with_changes(cases.case_a("I", "KD", 0.5), controller__actuation_delay_samples=delay,
+                           duration=0.05)
+    h = build_diagram(s)
+    sim = Simulator(h.diagram)
+    ctx = sim.get_mutable_context()
+    plant_ctx = h.robot.plant.GetMyMutableContextFromRoot(ctx)
+    set_platform_position(h.robot, plant_ctx, np.array(s.trajectory.start_W) + [0.0, 0.0, -0.01])
+    sim.Initialize()
+    dt = s.plant.time_step
+    for step in range(1, 40):
+        sim.AdvanceTo(step * dt)
+        if np.max(np.abs(h.robot.plant.GetVelocities(plant_ctx))) > 1e-6:  # not round-off
+            return (step - 1) * dt  # the effort acted during the step that ended here
+    return None
+
+
+def test_effort_of_sample_k_acts_from_t_k_and_delay_shifts_it_by_whole_samples():
+    assert _first_motion_time(0) == pytest.approx(0.0)
+    assert _first_motion_time(1) == pytest.approx(0.005)
+    assert _first_motion_time(2) == pytest.approx(0.010)
+
+
+def test_bad_delay_is_rejected():
+    law = ImpedanceControlLaw(gains_of(cases.case_a().controller), Puu3Kinematics())
+    with pytest.raises(ConfigError, match="actuation_delay_samples"):
+        ImpedanceController(law, actuation_delay_samples=-1)
+
+
+def test_controller_ports_are_named():
+    h = build_diagram(cases.case_a())
+    c = h.controller
+    for name in ("q_measured", "x_desired"):
+        assert c.HasInputPort(name)
+    for name in ("actuation", "x_measured", "error", "error_dot", "error_frac"):
+        assert c.HasOutputPort(name)
