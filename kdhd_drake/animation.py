@@ -1,4 +1,9 @@
-"""A Meshcat recording of case A, KD and KDHD side by side, saved as a self-contained HTML page."""
+"""A Meshcat recording of case A, KD and KDHD side by side, saved as a self-contained HTML page.
+
+The recording replays the logged plant states of runs already simulated (no new simulation):
+each robot gets its own plant and SceneGraph, and each frame sets the plant positions and
+publishes the visualizers while they record.
+"""
 
 from __future__ import annotations
 
@@ -6,40 +11,44 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from . import cases
 from .outputs import atomic_write_text
-from .plant import set_platform_position
+from .plant import add_3puu
 
-SPACING_M = 1.0  # the two robots' bases are this far apart along y
+SPACING_M = 1.0  # the robots' bases are this far apart along y
+FRAME_RATE_HZ = 50.0
 
 
-def record_case_a(path, comparison="I", t_ramp=0.5, duration=None) -> str:
-    """Simulate KD and KDHD together (two independent plants) and write the recording to ``path``."""
-    from pydrake.geometry import Meshcat, MeshcatParams
+def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
+    """Write an offline-playable HTML recording of ``runs`` ({label: Signals}) to ``path``."""
+    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
 
-    from .simulation import add_scenario
-
-    meshcat = Meshcat(MeshcatParams(host="localhost", port=None))
+    meshcat = Meshcat(MeshcatParams(host="localhost"))  # local only; the HTML is what we keep
     builder = DiagramBuilder()
-    scen = {law: cases.case_a(comparison, law, t_ramp) for law in ("KD", "KDHD")}
-    handles = {law: add_scenario(builder, s, prefix=f"{law}_", meshcat=meshcat) for law, s in scen.items()}
+    robots, visualizers = {}, []
+    for label, sig in runs.items():
+        robot = add_3puu(builder, sig.scenario.plant, prefix=f"{label}_")
+        robots[label] = robot
+        visualizers.append(MeshcatVisualizer.AddToBuilder(
+            builder, robot.scene_graph, meshcat, MeshcatVisualizerParams(prefix=f"drake/{label}")))
     diagram = builder.Build()
-    for k, law in enumerate(scen):
-        meshcat.SetTransform(f"/drake/{law}", RigidTransform([0.0, (k - 0.5) * SPACING_M, 0.0]))
-    sim = Simulator(diagram)
-    ctx = sim.get_mutable_context()
-    for law, h in handles.items():
-        set_platform_position(h.robot, h.robot.plant.GetMyMutableContextFromRoot(ctx), scen[law].trajectory.start_W)
-    visualizers = [s for s in diagram.GetSystems() if type(s).__name__.startswith("MeshcatVisualizer")]
+    for k, label in enumerate(runs):
+        meshcat.SetTransform(f"/drake/{label}", RigidTransform([0.0, (k - (len(runs) - 1) / 2) * SPACING_M, 0.0]))
+    context = diagram.CreateDefaultContext()
     for v in visualizers:
-        v.StartRecording()
-    sim.AdvanceTo(duration or scen["KD"].end_time)
+        v.StartRecording(False)  # record frames only, do not also send them live
+    first = next(iter(runs.values()))
+    stride = max(1, int(round(1.0 / (frame_rate * (first.t[1] - first.t[0])))))
+    for k in range(0, len(first.t), stride):
+        context.SetTime(first.t[k])
+        for label, sig in runs.items():
+            plant = robots[label].plant
+            plant.SetPositions(plant.GetMyMutableContextFromRoot(context), sig.plant_state[k, :plant.num_positions()])
+        for v in visualizers:
+            v.ForcedPublish(v.GetMyContextFromRoot(context))
     for v in visualizers:
         v.StopRecording()
         v.PublishRecording()
-    html = meshcat.StaticHtml()
-    atomic_write_text(path, html)
+    atomic_write_text(path, meshcat.StaticHtml())
     return Path(path).name

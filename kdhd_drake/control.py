@@ -14,7 +14,7 @@ import numpy as np
 from .errors import ConfigError
 from .fractional import GLDifferentiator, HISTORY_STARTS, backward_difference
 from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
-from .kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian
+from .kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
 
 DERIVATIVES = ("backward_difference", "measured_velocity")
 
@@ -68,7 +68,7 @@ class Puu3Kinematics(RobotKinematics):
         return forward_kinematics(q, self.geom)
 
     def jacobian(self, q, x):
-        return jacobian(x, self.geom)
+        return jacobian_at(q, x, self.geom)
 
     def gravity_effort(self, q, x):
         return gravity_effort(x, self.g_W, self.geom) if self._gravity else np.zeros(3)

@@ -65,6 +65,11 @@ class Puu3Geometry:
         return self.R * self.u
 
     @cached_property
+    def rho_u_xy(self) -> np.ndarray:
+        """rho u_i, horizontal components (rows) [m]."""
+        return self.rho * self.u[:, :2]
+
+    @cached_property
     def fk_matrix(self) -> np.ndarray:
         """Inverse of the 2x2 matrix 2 rho (u_i - u_1), i = 2, 3 (horizontal parts) of the FK."""
         U = self.u[:, :2]
@@ -165,6 +170,16 @@ def forward_kinematics(q, geom: Puu3Geometry = DEFAULT_GEOMETRY, newton_steps: i
     for _ in range(newton_steps):
         x = x - np.linalg.solve(jacobian(x, geom), inverse_kinematics(x, geom) - q)
     return x
+
+
+def jacobian_at(q, x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """J_p at a consistent pair (q, x = FK(q)), using s_i = q_i - z: the same matrix as
+    :func:`jacobian`, without recomputing the square roots (the controller's fast path)."""
+    s = np.asarray(q, dtype=float) - x[2]
+    J = np.empty((3, 3))
+    J[:, :2] = (geom.rho_u_xy - x[:2]) / s[:, None]
+    J[:, 2] = 1.0
+    return J
 
 
 def leg_directions(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:

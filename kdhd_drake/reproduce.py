@@ -92,6 +92,13 @@ class Progress:
         self.stream.flush()
 
 
+def _mp_context():
+    """fork where available: no worker re-imports Drake, and nothing here has started a thread yet."""
+    import multiprocessing
+
+    return get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
+
+
 def run_all(scenarios, jobs=None, progress=True):
     """Simulate the unique scenarios in parallel; return {run key: Signals}."""
     unique = {}
@@ -107,7 +114,7 @@ def run_all(scenarios, jobs=None, progress=True):
             results[key] = _simulate(s)
             bar and bar.tick(s.name)
         return results
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context()) as pool:
         futures = {pool.submit(_simulate, s): (key, s) for key, s in order}
         from concurrent.futures import as_completed
 
@@ -268,9 +275,9 @@ def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
     figs["table3_diff"] = figures.table3_difference_map(
         stage, {r.label: differences(tables[r.key]) for r in (AS_WRITTEN, BEST)})
     if animation:
-        from .animation import record_case_a
+        from .animation import record_runs
 
-        figs["animation"] = record_case_a(stage / "case_a.html")
+        figs["animation"] = record_runs(stage / "case_a.html", {"KD": a_kd, "KDHD": a_hd})
 
     from .report import write_report
 

@@ -76,10 +76,13 @@ class WrenchConfig:
 
 @dataclass
 class HealthConfig:
-    """Thresholds that stop an unhealthy simulation (checked at every controller sample)."""
+    """Thresholds that stop an unhealthy simulation, checked every ``check_period`` seconds:
+    a non-finite state, a loop-closure error above ``max_closure_m`` [m], or a platform rotation
+    above ``max_rotation_rad`` [rad]. The defaults are 100x and 300x what a healthy run shows."""
 
     max_closure_m: float = 1e-4
     max_rotation_rad: float = 1e-3
+    check_period: float = 0.025
 
 
 @dataclass

@@ -8,6 +8,7 @@ controller period Ts by a VectorLogSink from LogVectorOutput.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -128,7 +129,7 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     h = scenario.health
     observer = builder.AddNamedSystem(prefix + "observer", PlatformObserver(
-        robot, scenario.controller.Ts, h.max_closure_m, h.max_rotation_rad))
+        robot, h.check_period, h.max_closure_m, h.max_rotation_rad))
     builder.Connect(plant.get_state_output_port(), observer.get_input_port(0))
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
@@ -146,7 +147,9 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
         "edot": LogVectorOutput(ctrl.GetOutputPort("error_dot"), builder, Ts),
         "efrac": LogVectorOutput(ctrl.GetOutputPort("error_frac"), builder, Ts),
         "wrench": LogVectorOutput(wrench.GetOutputPort("force_W"), builder, Ts),
-        "platform": LogVectorOutput(observer.get_output_port(0), builder, Ts),
+        # The simulator's full state, for the validation signals (computed after the run, which
+        # costs less than an observer evaluated inside the loop at every sample).
+        "state": LogVectorOutput(plant.get_state_output_port(), builder, Ts),
     }
     return DiagramHandles(None, robot, ctrl, observer, wrench, ref, loggers)
 
@@ -163,8 +166,14 @@ class Signals:
     t: np.ndarray
     data: dict
     scenario: Scenario
+    # The simulator's full state at each sample (plant positions then velocities).
+    plant_state: np.ndarray | None = None
 
     def __getitem__(self, name) -> np.ndarray:
+        if name in ("xp", "closure", "rotation") and name not in self.data:
+            # Validation signals are computed when first asked for (Table 3 does not need them).
+            platform = platform_signals(_validation_robot(), self.plant_state)
+            self.data.update(xp=platform[:, :3], closure=platform[:, 3], rotation=platform[:, 4])
         return self.data[name]
 
     def columns(self) -> tuple[list[str], np.ndarray]:
@@ -174,13 +183,32 @@ class Signals:
         for name, (comps, unit) in SIGNALS.items():
             u = unit.replace("^alpha", f"{self.scenario.controller.alpha:g}").replace("/", "_per_")
             names += [f"{name}_{c}_{u}" if c else f"{name}_{u}" for c in comps]
-            cols.append(self.data[name].reshape(len(self.t), -1))
+            cols.append(self[name].reshape(len(self.t), -1))
         return names, np.hstack(cols)
 
 
 def _log(logger, context):
     log = logger.FindLog(context)
     return log.sample_times(), log.data().T
+
+
+@functools.lru_cache(maxsize=1)
+def _validation_robot() -> Puu3Handles:
+    """A plant to evaluate the kinematics of logged states (the inertias do not matter)."""
+    return add_3puu(DiagramBuilder())
+
+
+def platform_signals(robot: Puu3Handles, states: np.ndarray) -> np.ndarray:
+    """[x_W (3), closure error, rotation] of the platform for each row of plant states."""
+    from .plant import closure_errors
+
+    ctx = robot.plant.CreateDefaultContext()
+    out = np.empty((len(states), 5))
+    for k, state in enumerate(states):
+        robot.plant.SetPositionsAndVelocities(ctx, state)
+        x, closure, angle = closure_errors(robot, ctx)
+        out[k, :3], out[k, 3], out[k, 4] = x, closure, angle
+    return out
 
 
 def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signals:
@@ -212,19 +240,15 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
     ctrl = lambda k: logs[k][1][1:n_samples + 1]
     plant_side = lambda k: logs[k][1][:n_samples]
     q = plant_side("q")
-    platform = plant_side("platform")
     data = {
         "xd": plant_side("xd"),
         "x": ctrl("x_ctrl"),  # FK of q at t_k, as the controller computed it
-        "xp": platform[:, :3],
         "q": q,
         "tau": plant_side("tau"),
         "e": ctrl("e"),
         "edot": ctrl("edot"),
         "efrac": ctrl("efrac"),
         "F": plant_side("wrench")[:, :3],
-        "closure": platform[:, 3],
-        "rotation": platform[:, 4],
     }
     assert all(len(v) == n_samples for v in data.values()), {k: len(v) for k, v in data.items()}
-    return Signals(t=t, data=data, scenario=scenario)
+    return Signals(t=t, data=data, scenario=scenario, plant_state=plant_side("state"))

@@ -7,7 +7,7 @@ import pytest
 
 from kdhd_drake.errors import WorkspaceError
 from kdhd_drake.kinematics import (DEFAULT_GEOMETRY as G, check_pose, forward_kinematics, gravity_effort,
-                                   inverse_kinematics, jacobian, leg_directions)
+                                   inverse_kinematics, jacobian, jacobian_at, leg_directions)
 
 GRID = [np.array([x, y, z]) for x in np.linspace(-0.15, 0.15, 7) for y in np.linspace(-0.15, 0.15, 7)
         for z in (-0.6, -0.35, 0.0, 0.4)]
@@ -29,6 +29,12 @@ def test_jacobian_matches_finite_differences_of_ik():
         J_fd = np.column_stack([(inverse_kinematics(x + eps * e) - inverse_kinematics(x - eps * e)) / (2 * eps)
                                 for e in np.eye(3)])
         np.testing.assert_allclose(jacobian(x), J_fd, atol=1e-8)
+
+
+def test_fast_jacobian_from_fk_is_the_same_matrix():
+    for x in GRID[::3]:
+        q = inverse_kinematics(x)
+        np.testing.assert_allclose(jacobian_at(q, forward_kinematics(q)), jacobian(x), rtol=1e-10, atol=1e-12)
 
 
 def test_legs_have_length_l_and_hang_below():
