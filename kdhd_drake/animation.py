@@ -16,8 +16,9 @@ from pydrake.systems.framework import DiagramBuilder
 from .outputs import atomic_write_text
 from .plant import add_3puu
 
-SPACING_M = 1.0  # the robots' bases are this far apart along y
+SPACING_M = 1.0  # the robots' bases are this far apart along x (left to right in the default view)
 FRAME_RATE_HZ = 50.0
+BASE_HEIGHT_M = 0.9  # the base plane is drawn this high, so the hanging robot clears the grid
 
 
 def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
@@ -31,10 +32,8 @@ def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
         robot = add_3puu(builder, sig.scenario.plant, prefix=f"{label}_")
         robots[label] = robot
         visualizers.append(MeshcatVisualizer.AddToBuilder(
-            builder, robot.scene_graph, meshcat, MeshcatVisualizerParams(prefix=f"drake/{label}")))
+            builder, robot.scene_graph, meshcat, MeshcatVisualizerParams(prefix=label)))
     diagram = builder.Build()
-    for k, label in enumerate(runs):
-        meshcat.SetTransform(f"/drake/{label}", RigidTransform([0.0, (k - (len(runs) - 1) / 2) * SPACING_M, 0.0]))
     context = diagram.CreateDefaultContext()
     for v in visualizers:
         v.StartRecording(False)  # record frames only, do not also send them live
@@ -50,5 +49,10 @@ def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
     for v in visualizers:
         v.StopRecording()
         v.PublishRecording()
+    # Side by side, the bases lifted above Meshcat's ground grid (set after the visualizers'
+    # initialization, which clears their paths).
+    for k, label in enumerate(runs):
+        meshcat.SetTransform(f"/drake/{label}",
+                             RigidTransform([(k - (len(runs) - 1) / 2) * SPACING_M, 0.0, BASE_HEIGHT_M]))
     atomic_write_text(path, meshcat.StaticHtml())
     return Path(path).name

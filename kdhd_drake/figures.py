@@ -64,7 +64,7 @@ def case_c_plane(out, runs_by_force):
                     arrowprops=dict(arrowstyle="-|>", color="tab:red", lw=2))
         ax.text(F[0] * scale * 1.05, F[1] * scale * 1.05 + 3, "F (scaled)", color="tab:red")
         ax.annotate("", xy=(d[0], d[1]), xytext=(0, 0), arrowprops=dict(arrowstyle="-|>", color="tab:blue", lw=2))
-        ax.text(d[0] + 2, d[1] - 6, f"$x_{{ss}}$ = ({d[0]:.1f}, {d[1]:.1f}) mm", color="tab:blue")
+        ax.text(-70, -68, f"$x_{{ss}}$ = ({d[0]:.1f}, {d[1]:.1f}) mm", color="tab:blue")
         for ang, lab in ((45, "$x_P$ (1e3 N/m)"), (135, "$y_P$ (2e4 N/m)")):
             u = np.array([math.cos(math.radians(ang)), math.sin(math.radians(ang))]) * 70
             ax.plot([-u[0], u[0]], [-u[1], u[1]], color="grey", ls=":", lw=1)

@@ -53,7 +53,7 @@ class Reading:
                             actuation_delay_samples=self.delay_kd_fast if fast_kd else self.delay_other)
 
 
-AS_WRITTEN = Reading("as_written", "paper as written: thin-rod legs, n = 10 (11 terms), max |tau_i|, no extra delay")
+AS_WRITTEN = Reading("as_written", "paper as written: thin-rod legs, n = 10 (11 terms), largest abs(tau_i), no extra delay")
 BEST = Reading("best", "best-supported: point-mass legs, n = 9 (10 terms), KDHD tau_1 = largest positive, "
                        "one extra sample of delay in the KD t_ramp = 0.5 s rows", "point_mass", 9, 1, 0, "max_positive")
 SENSITIVITY = [
@@ -273,7 +273,8 @@ def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
     figs.update(figures.case_c_figures(stage, {f: [get(s) for c, ff, s in steady if ff == f]
                                                for f in cases.CASE_C_FORCES}))
     figs["table3_diff"] = figures.table3_difference_map(
-        stage, {r.label: differences(tables[r.key]) for r in (AS_WRITTEN, BEST)})
+        stage, {"paper as written": differences(tables["as_written"]),
+                "best-supported reading": differences(tables["best"])})
     if animation:
         from .animation import record_runs
 

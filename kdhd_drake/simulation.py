@@ -135,7 +135,7 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
         from pydrake.geometry import MeshcatVisualizer
         from pydrake.geometry import MeshcatVisualizerParams
 
-        params = MeshcatVisualizerParams(prefix=f"drake/{prefix.rstrip('_/') or 'robot'}")
+        params = MeshcatVisualizerParams(prefix=prefix.rstrip('_/') or 'visualizer')
         MeshcatVisualizer.AddToBuilder(builder, robot.scene_graph, meshcat, params)
     Ts = scenario.controller.Ts
     loggers = {

@@ -1,0 +1,38 @@
+"""Case study A: KD against KDHD on the four-phase reference (paper Figures 4-5, one Table 3 row pair).
+
+    python examples/case_a.py [--comparison I] [--t-ramp 0.5] [--k 1e3] [--out examples_out/case_a]
+"""
+
+import argparse
+from pathlib import Path
+
+from kdhd_drake import cases
+from kdhd_drake.metrics import table3_metrics
+from kdhd_drake.paper import TABLE3
+from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.simulation import simulate
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--comparison", default="I", choices=["I", "II", "III"])
+    ap.add_argument("--t-ramp", type=float, default=0.5)
+    ap.add_argument("--k", type=float, default=1e3)
+    ap.add_argument("--out", default="examples_out/case_a")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [simulate(cases.case_a(args.comparison, law, args.t_ramp, args.k)) for law in ("KD", "KDHD")]
+    plot_external_coordinates(runs, out / "case_a_coordinates.png", "Case A: external coordinates")
+    plot_actuation_forces(runs, out / "case_a_forces.png", "Case A: actuation forces")
+    for sig in runs:
+        m = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], args.t_ramp, 3.0)
+        paper = TABLE3.get((args.comparison, sig.scenario.controller.law, args.t_ramp)) if args.k == 1e3 else None
+        print(sig.scenario.controller.law, {k: round(v, 4) for k, v in m.items()})
+        if paper:
+            print("  paper:", paper)
+    print(f"figures in {out}/")
+
+
+if __name__ == "__main__":
+    main()

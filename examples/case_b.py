@@ -1,0 +1,34 @@
+"""Case study B: step force, anisotropic stiffness; KD, KDHD and KDHDc steady states (Figures 8-9).
+
+    python examples/case_b.py [--out examples_out/case_b]
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from kdhd_drake import cases
+from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.simulation import gains_of, simulate
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="examples_out/case_b")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [simulate(cases.case_b(law)) for law in ("KD", "KDHD", "KDHDc")]
+    plot_external_coordinates(runs, out / "case_b_coordinates.png", "Case B: external coordinates")
+    plot_actuation_forces(runs, out / "case_b_forces.png", "Case B: actuation forces")
+    for sig in runs:
+        g = gains_of(sig.scenario.controller)
+        expected = np.linalg.solve(g.static_stiffness, sig.scenario.wrench.force_W)
+        print(f"{sig.scenario.controller.law:6s} displacement {np.round((sig['x'][-1] - sig['xd'][-1]) * 1e3, 4)} mm,"
+              f" analytic {np.round(expected * 1e3, 4)} mm")
+    print(f"figures in {out}/")
+
+
+if __name__ == "__main__":
+    main()

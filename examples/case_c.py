@@ -1,0 +1,35 @@
+"""Case study C: principal frame rotated 45° about z; both readings of the force (Figures 10-11).
+
+    python examples/case_c.py [--force discussion|text] [--out examples_out/case_c]
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from kdhd_drake import cases
+from kdhd_drake.plotting import plot_external_coordinates
+from kdhd_drake.simulation import gains_of, simulate
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--force", default="discussion", choices=list(cases.CASE_C_FORCES))
+    ap.add_argument("--out", default="examples_out/case_c")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [simulate(cases.case_c(law, args.force)) for law in ("KD", "KDHD", "KDHDc")]
+    plot_external_coordinates(runs, out / f"case_c_{args.force}_coordinates.png",
+                              f"Case C, F = {cases.CASE_C_FORCES[args.force]} N")
+    for sig in runs:
+        g = gains_of(sig.scenario.controller)
+        expected = np.linalg.solve(g.static_stiffness, sig.scenario.wrench.force_W)
+        print(f"{sig.scenario.controller.law:6s} displacement {np.round((sig['x'][-1] - sig['xd'][-1]) * 1e3, 4)} mm,"
+              f" analytic {np.round(expected * 1e3, 4)} mm")
+    print(f"figures in {out}/")
+
+
+if __name__ == "__main__":
+    main()

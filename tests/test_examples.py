@@ -1,0 +1,27 @@
+"""The examples run as a user would run them."""
+
+import runpy
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _load(name):
+    return runpy.run_path(str(EXAMPLES / name), run_name="example")
+
+
+def test_custom_diagram_tracks_the_circle(tmp_path):
+    err = _load("custom_diagram.py")["main"](["--out", str(tmp_path), "--duration", "2.0"])
+    assert (tmp_path / "custom_diagram.png").stat().st_size > 0
+    # KDHDc with k = 2e3 N/m on a 5 cm circle at 0.16 m/s: a few mm of lag, not a lost track.
+    assert 1e-4 < err < 0.02
+
+
+@pytest.mark.parametrize("name, args", [("case_b.py", []), ("case_c.py", ["--force", "text"])])
+def test_case_examples_run(tmp_path, name, args, capsys):
+    _load(name)["main"](["--out", str(tmp_path), *args])
+    assert list(tmp_path.glob("*.png"))
+    assert "analytic" in capsys.readouterr().out
