@@ -185,8 +185,8 @@ class PlatformObserver(LeafSystem):
 
     With ``check_period`` > 0 it checks, every ``check_period`` seconds, that the state is finite,
     the closure error is at most ``max_closure_m`` and the rotation at most ``max_rotation_rad``;
-    otherwise the simulation stops (the Simulator raises RuntimeError with a message that says
-    what, when and by how much).
+    otherwise it raises SimulationHealthError, which stops the simulation with a message that says
+    what, when and by how much.
     """
 
     def __init__(self, handles: Puu3Handles, check_period: float = 0.0, max_closure_m: float = 1e-4,
@@ -212,18 +212,23 @@ class PlatformObserver(LeafSystem):
         output.SetFromVector(np.concatenate([x, [closure, angle]]))
 
     def _check(self, context):
+        # Raises rather than returning EventStatus.Failed: in pydrake 1.51 a Failed status returned
+        # from a Python publish callback crashed the process (measured); an exception propagates
+        # out of Simulator.AdvanceTo as itself.
         from pydrake.systems.framework import EventStatus
+
+        from .errors import SimulationHealthError
 
         t = context.get_time()
         v = self.get_output_port(0).Eval(context)
         if not np.all(np.isfinite(v)):
-            return EventStatus.Failed(self, f"the plant state is not finite at t = {t:.4f} s")
+            raise SimulationHealthError(f"the plant state is not finite at t = {t:.4f} s")
         if v[3] > self._max_closure:
-            return EventStatus.Failed(self, f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
-                                            f"health.max_closure_m = {self._max_closure:g} m")
+            raise SimulationHealthError(f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+                                        f"health.max_closure_m = {self._max_closure:g} m")
         if v[4] > self._max_rotation:
-            return EventStatus.Failed(self, f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
-                                            f"health.max_rotation_rad = {self._max_rotation:g} rad")
+            raise SimulationHealthError(f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+                                        f"health.max_rotation_rad = {self._max_rotation:g} rad")
         return EventStatus.Succeeded()
 
 

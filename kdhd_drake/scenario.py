@@ -13,6 +13,18 @@ from typing import Optional
 import numpy as np
 
 from .errors import ConfigError
+
+
+class ScenarioFileError(ConfigError):
+    """A scenario file whose YAML does not fit the Scenario schema (unknown key, wrong type)."""
+
+    def __init__(self, source: str, reason: str):
+        super().__init__("scenario", source, "YAML keys and types of the Scenario schema")
+        self.reason = reason
+        self.args = (f"scenario {source}: {reason} (see the Scenario dataclasses in kdhd_drake/scenario.py)",)
+
+    def __str__(self):
+        return self.args[0]
 from .plant import PlantConfig
 
 TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
@@ -147,8 +159,8 @@ def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
 
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
-    except Exception as err:  # yaml_load_typed raises RuntimeError / TypeError with the key in it
+    except Exception as err:  # yaml_load_typed raises RuntimeError / TypeError / ValueError naming the key
         msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ConfigError(f"scenario {source}", "(YAML)", f"keys and types of the Scenario schema: {msg}") from None
+        raise ScenarioFileError(source, msg) from None
     check_finite(scenario)
     return scenario

@@ -21,6 +21,9 @@ from .control import ImpedanceControlLaw, Puu3Kinematics
 from .errors import ConfigError, SimulationHealthError, WorkspaceError
 from .impedance import check_law, make_gains
 from .kinematics import check_pose
+from .control import DERIVATIVES
+from .fractional import HISTORY_STARTS
+from .model import LEG_INERTIA_MODELS
 from .plant import MeasuredSliders, PlatformObserver, Puu3Handles, add_3puu, set_platform_position
 from .scenario import TRAJECTORY_KINDS, Scenario, check_finite
 from .systems import ImpedanceController, WrenchSource, step_wrench
@@ -43,36 +46,79 @@ SIGNALS = {
 
 
 def gains_of(controller) -> "ImpedanceGains":
-    """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22)."""
+    """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22).
+
+    A bad value raises ConfigError naming it as a scenario key (``controller.k_P[1]``, ...).
+    """
     c = controller
-    if c.R_WP:
-        R_WP = np.asarray(c.R_WP, dtype=float)
-    else:
-        th = math.radians(c.principal_rotation_z_deg)
-        R_WP = np.array([[math.cos(th), math.sin(th), 0.0], [-math.sin(th), math.cos(th), 0.0], [0, 0, 1.0]])
-    return make_gains(
-        check_law(c.law), c.k_P, R_WP, mass=c.mass, comparison=c.comparison or None, zeta=c.zeta,
-        psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
+    try:
+        if c.R_WP:
+            R_WP = np.asarray(c.R_WP, dtype=float)
+            if R_WP.shape != (3, 3):
+                raise ConfigError("R_WP", c.R_WP, "a 3 x 3 rotation matrix (rows: the P axes in W)")
+        else:
+            th = math.radians(c.principal_rotation_z_deg)
+            R_WP = np.array([[math.cos(th), math.sin(th), 0.0], [-math.sin(th), math.cos(th), 0.0], [0, 0, 1.0]])
+        if len(c.k_P) != 3:
+            raise ConfigError("k_P", c.k_P, "three principal stiffnesses [N/m]")
+        for name in ("d_P", "hd_P"):
+            if getattr(c, name) and len(getattr(c, name)) != 3:
+                raise ConfigError(name, getattr(c, name), "three principal values, or nothing")
+        return make_gains(
+            check_law(c.law), c.k_P, R_WP, mass=c.mass, comparison=c.comparison or None, zeta=c.zeta,
+            psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
+    except ConfigError as err:
+        if err.parameter.startswith("controller."):
+            raise
+        raise ConfigError(f"controller.{err.parameter}", err.value, err.expected) from None
+
+
+def _check_vector(value, name, unit):
+    if len(value) != 3:
+        raise ConfigError(name, value, f"three coordinates [{unit}], W frame")
 
 
 def validate(scenario: Scenario) -> None:
-    """Check everything that can be checked before simulating; raise ConfigError/WorkspaceError."""
+    """Check everything that can be checked before simulating; raise ConfigError/WorkspaceError.
+
+    The reference is checked at every controller sample and at its breakpoints: a point outside
+    the workspace or too close to a singularity is an error that says at which time.
+    """
     check_finite(scenario)
     c, p = scenario.controller, scenario.plant
     gains_of(c)
-    if p.time_step <= 0:
+    if not p.time_step > 0:
         raise ConfigError("plant.time_step", p.time_step, "a plant step in seconds > 0")
     if p.time_step > c.Ts * (1 + 1e-12):
-        raise ConfigError("plant.time_step", p.time_step, f"a step no larger than controller.Ts = {c.Ts}")
+        raise ConfigError("plant.time_step", p.time_step, f"a step no larger than controller.Ts = {c.Ts} s")
     ratio = c.Ts / p.time_step
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
-        raise ConfigError("plant.time_step", p.time_step, f"a step that divides controller.Ts = {c.Ts}")
+        raise ConfigError("plant.time_step", p.time_step, f"a step that divides controller.Ts = {c.Ts} s")
+    if p.leg_inertia not in LEG_INERTIA_MODELS:
+        raise ConfigError("plant.leg_inertia", p.leg_inertia, f"one of {LEG_INERTIA_MODELS}")
+    if scenario.duration < 0:
+        raise ConfigError("duration", scenario.duration, "a duration in seconds > 0 (or 0 for the trajectory's)")
+    w, h = scenario.wrench, scenario.health
+    _check_vector(w.force_W, "wrench.force_W", "N")
+    _check_vector(w.torque_W, "wrench.torque_W", "N m")
+    for name in ("max_closure_m", "max_rotation_rad", "check_period"):
+        if not getattr(h, name) > 0:
+            raise ConfigError(f"health.{name}", getattr(h, name), "a number > 0")
+    if scenario.controller.derivative not in DERIVATIVES:
+        raise ConfigError("controller.derivative", c.derivative, f"one of {DERIVATIVES}")
+    if c.history_start not in HISTORY_STARTS:
+        raise ConfigError("controller.history_start", c.history_start, f"one of {HISTORY_STARTS}")
+    if isinstance(c.actuation_delay_samples, bool) or c.actuation_delay_samples < 0:
+        raise ConfigError("controller.actuation_delay_samples", c.actuation_delay_samples, "an integer >= 0")
     if scenario.trajectory.kind not in TRAJECTORY_KINDS:
         raise ConfigError("trajectory.kind", scenario.trajectory.kind, f"one of {TRAJECTORY_KINDS}")
+    _check_vector(scenario.trajectory.start_W, "trajectory.start_W", "m")
     traj = reference_trajectory(scenario.trajectory)
-    for t in np.linspace(traj.start_time(), traj.end_time(), 401):
+    T = scenario.end_time
+    times = np.union1d(np.arange(0.0, T + c.Ts / 2, c.Ts), [b for b in traj.get_segment_times() if b <= T])
+    for t in times:
         try:
-            check_pose(traj.value(t).ravel())
+            check_pose(traj.value(min(t, traj.end_time())).ravel())
         except WorkspaceError as err:
             raise WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}") from None
 

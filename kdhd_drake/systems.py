@@ -11,7 +11,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from .control import ImpedanceControlLaw
-from .errors import ConfigError
+from .errors import ConfigError, SimulationHealthError, WorkspaceError
 
 
 class ImpedanceController(LeafSystem):
@@ -89,8 +89,12 @@ class ImpedanceController(LeafSystem):
         if self._use_velocity:
             q_dot = self._qdot_port.Eval(context)
             x_d_dot = self._xddot_port.Eval(context)
-        output.set_value(law.step(history, started, self._q_port.Eval(context), self._xd_port.Eval(context),
-                                  q_dot, x_d_dot))
+        q = self._q_port.Eval(context)
+        try:
+            output.set_value(law.step(history, started, q, self._xd_port.Eval(context), q_dot, x_d_dot))
+        except WorkspaceError as err:
+            raise SimulationHealthError(f"at t = {context.get_time():.4f} s the measured joint positions "
+                                        f"{np.round(q, 6).tolist()} give no valid pose: {err}") from None
 
     def _calc_actuation(self, context, output):
         pipeline = context.get_discrete_state(self._effort).value()

@@ -1,0 +1,154 @@
+"""Bad input, unhealthy simulations, safe outputs and determinism."""
+
+import hashlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from kdhd_drake import cases
+from kdhd_drake.cli import main
+from kdhd_drake.errors import ConfigError, SimulationHealthError, WorkspaceError
+from kdhd_drake.scenario import load_scenario, load_scenario_text
+from kdhd_drake.simulation import simulate, validate
+
+from conftest import SCENARIOS
+
+BASE = (SCENARIOS / "case_b.yaml").read_text()
+
+
+def _yaml(extra):
+    """case_b.yaml with one more top-level block, e.g. 'controller: {k_P: [...]}' merged by hand."""
+    return load_scenario_text(BASE + "\n" + extra)
+
+
+BAD = [
+    # (YAML appended to case_b.yaml, error type, text the message must contain)
+    ("controller: {law: KDHDc, k_P: [2.0e4, -1.0, 1.0e3], comparison: II}", ConfigError, "controller.k_P[1] = -1.0"),
+    ("controller: {law: KDHDc, k_P: [2.0e4, 2.0e4, 1.0e3], comparison: II, mass: 0.0}", ConfigError, "controller.mass = 0.0"),
+    ("controller: {law: KD, k_P: [2.0e4, 2.0e4, 1.0e3], comparison: '', zeta: -0.5}", ConfigError, "controller.zeta = -0.5"),
+    ("controller: {law: KDHD, k_P: [2.0e4, 2.0e4, 1.0e3], comparison: '', zeta: 0.5, psi: -1.0}", ConfigError, "controller.psi = -1.0"),
+    ("controller: {law: KD, comparison: I, R_WP: [[1, 0, 0], [0, 2, 0], [0, 0, 1]]}", ConfigError, "controller.R_WP"),
+    ("controller: {law: KD, comparison: I, R_WP: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}", ConfigError, "det"),
+    ("controller: {law: KDHD, comparison: I, alpha: 0.0}", ConfigError, "controller.alpha = 0.0"),
+    ("controller: {law: KDHD, comparison: I, n: 0}", ConfigError, "controller.n = 0"),
+    ("controller: {law: KDHD, comparison: I, Ts: -0.005}", ConfigError, "controller.Ts = -0.005"),
+    ("controller: {law: KDHD, comparison: VII}", ConfigError, "controller.comparison = 'VII'"),
+    ("controller: {law: PID, comparison: I}", ConfigError, "controller.law = 'PID'"),
+    ("plant: {time_step: 0.003}", ConfigError, "plant.time_step = 0.003: expected a step that divides"),
+    ("plant: {time_step: 0.01}", ConfigError, "plant.time_step = 0.01: expected a step no larger"),
+    ("plant: {time_step: 0.0}", ConfigError, "plant.time_step = 0.0"),
+    ("plant: {leg_inertia: hollow_tube}", ConfigError, "plant.leg_inertia = 'hollow_tube'"),
+    ("trajectory: {kind: constant, start_W: [0.5, 0.0, -0.35]}", WorkspaceError, "t = 0 s"),
+    ("trajectory: {kind: trapezoid, start_W: [0.0, 0.0, -0.35], displacement_W: [0.3, 0.0, 0.0], t_ramp: 1.0}",
+     # By hand: leg 1 (u_1 at 240°) exceeds l cos 5° = 0.4981 m of reach for x > 0.2979 m, which the
+     # 0.3 m/s ramp passes at t = 0.993 s: the first sample past it is t = 0.995 s.
+     WorkspaceError, "reference trajectory at t = 0.995 s"),
+    ("trajectory: {kind: wiggle}", ConfigError, "trajectory.kind = 'wiggle'"),
+    ("wrench: {force_W: [1.0, 2.0]}", ConfigError, "wrench.force_W"),
+    ("health: {max_closure_m: 0.0}", ConfigError, "health.max_closure_m = 0.0"),
+]
+
+
+@pytest.mark.parametrize("extra, error, text", BAD)
+def test_bad_input_names_the_parameter_value_and_expectation(extra, error, text):
+    with pytest.raises(error) as info:
+        validate(_yaml(extra))
+    assert text in str(info.value)
+    if error is ConfigError:
+        assert "expected" in str(info.value)
+
+
+@pytest.mark.parametrize("extra, text", [
+    ("duration: .nan", "duration = nan"),
+    ("wrench: {force_W: [100.0, .inf, 0.0]}", "wrench.force_W[1] = inf"),
+    ("controller: {lw: KD}", "['lw'] were unknown"),
+    ("controller: {n: 1.5}", "'n'"),
+    ("plant: {time_step: fast}", "fast"),
+])
+def test_bad_yaml_names_the_key(extra, text):
+    with pytest.raises(ConfigError) as info:
+        _yaml(extra)
+    assert text in str(info.value)
+
+
+def test_missing_file_and_unwritable_folder(tmp_path):
+    with pytest.raises(ConfigError, match="nope.yaml"):
+        load_scenario(tmp_path / "nope.yaml")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    # The CLI checks the output folder before simulating: one line, exit code 2.
+    assert main(["run", str(SCENARIOS / "case_b.yaml"), "--out", str(blocker / "sub")]) == 2
+
+
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BASE + "\nplant: {time_step: 0.003}\n")
+    out = subprocess.run([sys.executable, "-m", "kdhd_drake.cli", "run", str(bad), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "plant.time_step = 0.003" in lines[0] and "Traceback" not in out.stderr
+    assert not (tmp_path / "o" / "signals.csv").exists()
+
+
+def test_unhealthy_simulation_stops_with_what_when_how_much():
+    # A huge stiffness with a 5 ms plant step: the discrete loop goes unstable within a few samples.
+    s = cases.with_changes(cases.case_a("I", "KD", 0.5, k=1e6), plant__time_step=0.005, duration=2.0)
+    with pytest.raises(SimulationHealthError) as info:
+        simulate(s)
+    msg = str(info.value)
+    assert "t = 0.0" in msg and ("loop-closure error" in msg or "no valid pose" in msg)
+
+
+def test_cli_unhealthy_is_exit_3(tmp_path):
+    bad = tmp_path / "stiff.yaml"
+    bad.write_text(BASE.replace("k_P: [2.0e4, 2.0e4, 1.0e3]", "k_P: [1.0e6, 1.0e6, 1.0e6]")
+                   + "\nplant: {time_step: 0.005}\n")
+    out = subprocess.run([sys.executable, "-m", "kdhd_drake.cli", "run", str(bad), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 3, out.stderr
+    assert "simulation stopped" in out.stderr and "Traceback" not in out.stderr
+    assert not list((tmp_path / "o").glob("*.csv"))
+
+
+def test_interrupted_reproduce_leaves_the_old_results(tmp_path, monkeypatch):
+    import kdhd_drake.reproduce as R
+
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / R.MARKER).write_text("old")
+    (out / "table3.csv").write_text("old results")
+
+    def boom(stage, *a, **k):
+        (stage / "table3.csv").write_text("half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(R, "_reproduce_into", boom)
+    with pytest.raises(KeyboardInterrupt):
+        R.reproduce(out, progress=False)
+    assert (out / "table3.csv").read_text() == "old results"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def _digest(sig):
+    header, table = sig.columns()
+    return hashlib.sha256(np.ascontiguousarray(table).tobytes()).hexdigest()
+
+
+DIGEST_SCRIPT = """
+import hashlib, numpy as np
+from kdhd_drake import cases
+from kdhd_drake.simulation import simulate
+sig = simulate(cases.with_changes(cases.case_b("KDHD"), duration=0.5))
+print(hashlib.sha256(np.ascontiguousarray(sig.columns()[1]).tobytes()).hexdigest())
+"""
+
+
+def test_same_scenario_gives_bit_identical_signals_in_one_and_two_processes():
+    s = cases.with_changes(cases.case_b("KDHD"), duration=0.5)
+    a, b = _digest(simulate(s)), _digest(simulate(s))
+    assert a == b
+    other = subprocess.run([sys.executable, "-c", DIGEST_SCRIPT], capture_output=True, text=True, check=True)
+    assert other.stdout.strip() == a
