@@ -40,6 +40,10 @@ class RobotKinematics:
     def gravity_effort(self, q, x) -> np.ndarray:
         return np.zeros(self.num_q)
 
+    def error(self, x_d, x) -> np.ndarray:
+        """e = x_d - x (a rotational coordinate may wrap it)."""
+        return x_d - x
+
     def external_velocity(self, q, x, q_dot, J=None) -> np.ndarray:
         J = self.jacobian(q, x) if J is None else J
         return np.linalg.solve(J, q_dot) if self.kind == "parallel" else J @ q_dot
@@ -114,7 +118,7 @@ class ImpedanceControlLaw:
         kin = self.kinematics
         q = np.asarray(q, dtype=float)
         x = kin.forward(q)
-        e = np.asarray(x_d, dtype=float) - x
+        e = kin.error(np.asarray(x_d, dtype=float), x)
         if not started:
             history = self.frac.initial_history(e)
         history, e_frac = self.frac.step(history, e)

@@ -12,6 +12,8 @@ class ConfigError(KdhdError, ValueError):
     """
 
     def __init__(self, parameter: str, value, expected: str):
+        if getattr(value, "ndim", None) == 0:  # a NumPy scalar reads as a plain number
+            value = value.item()
         self.parameter = parameter
         self.value = value
         self.expected = expected

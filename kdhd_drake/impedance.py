@@ -91,14 +91,23 @@ def principal_to_world(diag_P, R_WP, name: str = "K") -> np.ndarray:
     return R_WP.T @ np.diag(diag_P) @ R_WP
 
 
+def schoenflies_rotation(R_WP_3) -> np.ndarray:
+    """The 4 x 4 block-diagonal rotation of Schoenflies coordinates (x, y, z, yaw): the 3 x 3 block
+    for the translation and 1 for the rotation about z (Section 3: the rotational behaviour is
+    decoupled from the translational one)."""
+    R = np.eye(4)
+    R[:3, :3] = check_rotation(R_WP_3)
+    return R
+
+
 def damping_from_zeta(k, m, zeta):
     """d = 2 zeta sqrt(k m)  # eqs. 17, 21"""
-    return 2.0 * np.asarray(zeta, dtype=float) * np.sqrt(np.asarray(k, dtype=float) * m)
+    return 2.0 * np.asarray(zeta, dtype=float) * np.sqrt(np.asarray(k, dtype=float) * np.asarray(m, dtype=float))
 
 
 def half_damping_from_psi(k, m, psi):
     """hd = psi k^(3/4) m^(1/4)  # eq. 22 (with the k^(3/4) lost in print; dimensionally right)"""
-    return np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** 0.75 * m**0.25
+    return np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** 0.75 * np.asarray(m, dtype=float) ** 0.25
 
 
 @dataclass(frozen=True)
@@ -146,15 +155,20 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
                zeta: float | None = None, psi: float | None = None, d_P=None, hd_P=None,
                alpha: float = 0.5, n: int = 10, Ts: float = 0.005) -> ImpedanceGains:
     """Gains of ``law`` from principal stiffnesses and either a Table 2 comparison, (zeta, psi) or
-    explicit principal dampings. ``mass`` [kg] is the m of eqs. 17, 21, 22 (the platform mass).
+    explicit principal dampings. ``mass`` [kg] is the m of eqs. 17, 21, 22 (the platform mass), or
+    one value per principal axis (kg, or kg m^2 for a rotational coordinate).
 
     The per-axis damping uses each principal stiffness (Section 5.3: "separately for each axis").
     """
     check_law(law)
     dim = len(k_P)
     R_WP = np.eye(dim) if R_WP is None else check_rotation(R_WP)
+    if R_WP.shape == (3, 3) and dim == 4:
+        R_WP = schoenflies_rotation(R_WP)
     k_P = np.array([check_positive(k, f"k_P[{i}]") for i, k in enumerate(k_P)])
-    mass = check_positive(mass, "mass")
+    masses = np.broadcast_to(np.asarray(mass, dtype=float), (dim,))
+    masses = np.array([check_positive(m, "mass" if np.ndim(mass) == 0 else f"mass_P[{i}]")
+                       for i, m in enumerate(masses)])
     alpha, n, Ts = check_order(alpha), check_memory(n), check_sample_time(Ts)
     if comparison is not None and comparison != "":
         if comparison not in TABLE2:
@@ -165,10 +179,10 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
     if d_P is None:
         if zeta is None:
             raise ConfigError("zeta", zeta, "a damping ratio >= 0, a comparison name, or d_P")
-        d_P = damping_from_zeta(k_P, mass, check_positive(zeta, "zeta", allow_zero=True))
+        d_P = damping_from_zeta(k_P, masses, check_positive(zeta, "zeta", allow_zero=True))
     if hd_P is None:
         psi = 0.0 if (psi is None or law == "KD") else check_positive(psi, "psi", allow_zero=True)
-        hd_P = half_damping_from_psi(k_P, mass, psi)
+        hd_P = half_damping_from_psi(k_P, masses, psi)
     d_P = np.array([check_positive(v, f"d_P[{i}]", allow_zero=True) for i, v in enumerate(d_P)])
     hd_P = np.array([check_positive(v, f"hd_P[{i}]", allow_zero=True) for i, v in enumerate(hd_P)])
     if law == "KD":

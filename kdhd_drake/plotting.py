@@ -17,17 +17,31 @@ def _label(sig):
     return sig.scenario.controller.law
 
 
+def _coordinate(j, sig):
+    """(axis label, scale) of external coordinate j: mm for translations, degrees for the yaw."""
+    if j == 3:
+        return "yaw - start [deg]", 180.0 / np.pi
+    return f"{'xyz'[j]}$_W$ - start [mm]", 1e3
+
+
+def _effort_label(j, sig):
+    unit = sig.joint_units[j][1] if sig.joint_units else "N"
+    return f"$\\tau_{j + 1}$ [{unit}]"
+
+
 def plot_external_coordinates(runs, path, title="", relative=True):
     """x, y, z of each run (and the reference of the first), one panel per axis [mm]."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True)
     ref = runs[0]
-    x0 = np.asarray(ref.scenario.trajectory.start_W) if relative else np.zeros(3)
+    n = ref["x"].shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(7.5, 2.35 * n), sharex=True)
+    x0 = np.asarray(ref.scenario.trajectory.start_W) if relative else np.zeros(n)
     for j, ax in enumerate(axes):
-        ax.plot(ref.t, (ref["xd"][:, j] - x0[j]) * 1e3, "k--", lw=1, label="reference $x_d$")
+        label, scale = _coordinate(j, ref)
+        ax.plot(ref.t, (ref["xd"][:, j] - x0[j]) * scale, "k--", lw=1, label="reference $x_d$")
         for sig in runs:
-            ax.plot(sig.t, (sig["x"][:, j] - x0[j]) * 1e3, color=LAW_COLORS.get(_label(sig)), lw=1.2,
+            ax.plot(sig.t, (sig["x"][:, j] - x0[j]) * scale, color=LAW_COLORS.get(_label(sig)), lw=1.2,
                     label=_label(sig))
-        ax.set_ylabel(f"{'xyz'[j]}$_W$ {'- start ' if relative else ''}[mm]")
+        ax.set_ylabel(label if relative else label.replace(" - start", ""))
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
@@ -41,12 +55,13 @@ def plot_external_coordinates(runs, path, title="", relative=True):
 
 def plot_actuation_forces(runs, path, title=""):
     """tau_1, tau_2, tau_3 of each run [N], one panel per motor."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True)
+    n = runs[0]["tau"].shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(7.5, 2.35 * n), sharex=True)
     for j, ax in enumerate(axes):
         for sig in runs:
             ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)), lw=1.0,
                     label=_label(sig))
-        ax.set_ylabel(f"$\\tau_{j + 1}$ [N]")
+        ax.set_ylabel(_effort_label(j, runs[0]))
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
@@ -60,17 +75,21 @@ def plot_actuation_forces(runs, path, title=""):
 
 def plot_run(sig, path):
     """One scenario: external coordinates (left) and actuation forces (right)."""
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7), sharex=True)
+    n = max(sig["x"].shape[1], sig["tau"].shape[1])
+    fig, axes = plt.subplots(n, 2, figsize=(11, 2.35 * n), sharex=True, squeeze=False)
     x0 = np.asarray(sig.scenario.trajectory.start_W)
-    for j in range(3):
+    for j in range(n):
         ax = axes[j, 0]
-        ax.plot(sig.t, (sig["xd"][:, j] - x0[j]) * 1e3, "k--", lw=1, label="reference")
-        ax.plot(sig.t, (sig["x"][:, j] - x0[j]) * 1e3, color=LAW_COLORS.get(_label(sig)), label=_label(sig))
-        ax.set_ylabel(f"{'xyz'[j]}$_W$ - start [mm]")
+        if j < sig["x"].shape[1]:
+            label, scale = _coordinate(j, sig)
+            ax.plot(sig.t, (sig["xd"][:, j] - x0[j]) * scale, "k--", lw=1, label="reference")
+            ax.plot(sig.t, (sig["x"][:, j] - x0[j]) * scale, color=LAW_COLORS.get(_label(sig)), label=_label(sig))
+            ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax = axes[j, 1]
-        ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)))
-        ax.set_ylabel(f"$\\tau_{j + 1}$ [N]")
+        if j < sig["tau"].shape[1]:
+            ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)))
+            ax.set_ylabel(_effort_label(j, sig))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(f"{sig.scenario.name}: external coordinates", fontsize=10)

@@ -14,12 +14,13 @@ from .simulation import gains_of, simulate
 
 def run_metrics(sig) -> dict:
     """Metrics of any run: effort, errors, and the steady-state displacement against the analytic one."""
+    from .simulation import generalized_force
+
     s = sig.scenario
-    e = sig["xd"] - sig["x"]
-    g = gains_of(s.controller)
-    F = np.asarray(s.wrench.force_W, dtype=float)
-    expected = np.linalg.solve(g.static_stiffness, F)
-    final_disp = sig["x"][-1] - sig["xd"][-1]
+    e = sig["e"]  # x_d - x (the yaw wrapped)
+    g = gains_of(s.controller, e.shape[1])
+    expected = np.linalg.solve(g.static_stiffness, generalized_force(s))
+    final_disp = -e[-1]
     out = {
         "scenario": s.name,
         "law": s.controller.law,
@@ -30,10 +31,13 @@ def run_metrics(sig) -> dict:
         "iae_mm_s": (integral_absolute_error(sig.t, e) * 1e3).tolist(),
         "final_displacement_mm": (final_disp * 1e3).tolist(),
         "static_displacement_expected_mm": (expected * 1e3).tolist(),
-        "max_closure_error_m": float(np.max(sig["closure"])),
-        "max_platform_rotation_rad": float(np.max(sig["rotation"])),
     }
-    if s.trajectory.kind == "trapezoid":
+    if e.shape[1] == 4:
+        out["units_note"] = "the 4th coordinate is the yaw: its '_mm' entries are mrad (and mrad s)"
+    if s.robot == "puu3":
+        out["max_closure_error_m"] = float(np.max(sig["closure"]))
+        out["max_platform_rotation_rad"] = float(np.max(sig["rotation"]))
+    if s.trajectory.kind == "trapezoid" and s.robot == "puu3":
         from .metrics import table3_metrics
 
         out["table3"] = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], s.trajectory.t_ramp,

@@ -38,7 +38,9 @@ class ControllerConfig:
     W; eq. 8) or, if ``R_WP`` is empty, by a rotation of ``principal_rotation_z_deg`` about z (the
     paper's eq. 25 form). Dampings from a Table 2 ``comparison`` ("I", "II", "III"), else from
     ``zeta``/``psi``, else explicit ``d_P`` [N s/m] / ``hd_P`` [N s^(1/2)/m]; ``mass`` [kg] is the m of
-    eqs. 17, 21, 22.
+    eqs. 17, 21, 22, or ``mass_P`` one per principal axis (kg m^2 for the yaw of Schoenflies motion).
+    With four external coordinates (x, y, z, yaw) ``k_P`` has four values (the last in N m/rad) and
+    a 3 x 3 ``R_WP`` (or the z rotation) acts on the translational block.
     """
 
     law: str = "KDHD"
@@ -52,6 +54,7 @@ class ControllerConfig:
     R_WP: list[list[float]] = field(default_factory=list)
     principal_rotation_z_deg: float = 0.0
     mass: float = 5.0
+    mass_P: list[float] = field(default_factory=list)
     comparison: str = "I"
     zeta: Optional[float] = None
     psi: Optional[float] = None
@@ -61,7 +64,7 @@ class ControllerConfig:
 
 @dataclass
 class TrajectoryConfig:
-    """The reference x_d(t) of the platform origin, W frame [m].
+    """The reference x_d(t) of the platform origin (or end-effector), W frame [m] (and yaw [rad]).
 
     ``trapezoid``: the four phases of case study A from ``start_W`` by ``displacement_W`` in
     ``t_ramp`` [s], hold ``t_stop`` [s], back in ``t_ramp``, hold ``t_stop``. ``constant``: stays at
@@ -98,10 +101,28 @@ class HealthConfig:
 
 
 @dataclass
+class SerialRobotConfig:
+    """A serial robot from an SDFormat model (used when ``Scenario.robot`` is ``"serial"``).
+
+    model: the SDF file, relative to the package's models/ folder or absolute.
+    end_effector_frame: the frame whose origin is x (and whose z rotation is the yaw).
+    coordinates: "translation" (x, y, z) or "schoenflies" (x, y, z, yaw about z_W).
+    q_guess: joint positions to start the inverse kinematics of the start pose from.
+    """
+
+    model: str = "scara.sdf"
+    end_effector_frame: str = "tool_frame"
+    coordinates: str = "schoenflies"
+    q_guess: list[float] = field(default_factory=list)
+
+
+@dataclass
 class Scenario:
     """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant)."""
 
     name: str = "scenario"
+    robot: str = "puu3"  # "puu3" (the paper's parallel robot) or "serial" (see ``serial``)
+    serial: SerialRobotConfig = field(default_factory=SerialRobotConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)

@@ -45,7 +45,7 @@ SIGNALS = {
 }
 
 
-def gains_of(controller) -> "ImpedanceGains":
+def gains_of(controller, num_x: int = 3) -> "ImpedanceGains":
     """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22).
 
     A bad value raises ConfigError naming it as a scenario key (``controller.k_P[1]``, ...).
@@ -59,13 +59,13 @@ def gains_of(controller) -> "ImpedanceGains":
         else:
             th = math.radians(c.principal_rotation_z_deg)
             R_WP = np.array([[math.cos(th), math.sin(th), 0.0], [-math.sin(th), math.cos(th), 0.0], [0, 0, 1.0]])
-        if len(c.k_P) != 3:
-            raise ConfigError("k_P", c.k_P, "three principal stiffnesses [N/m]")
-        for name in ("d_P", "hd_P"):
-            if getattr(c, name) and len(getattr(c, name)) != 3:
-                raise ConfigError(name, getattr(c, name), "three principal values, or nothing")
+        if len(c.k_P) != num_x:
+            raise ConfigError("k_P", c.k_P, f"{num_x} principal stiffnesses, one per external coordinate")
+        for name in ("d_P", "hd_P", "mass_P"):
+            if getattr(c, name) and len(getattr(c, name)) != num_x:
+                raise ConfigError(name, getattr(c, name), f"{num_x} principal values, or nothing")
         return make_gains(
-            check_law(c.law), c.k_P, R_WP, mass=c.mass, comparison=c.comparison or None, zeta=c.zeta,
+            check_law(c.law), c.k_P, R_WP, mass=c.mass_P or c.mass, comparison=c.comparison or None, zeta=c.zeta,
             psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
     except ConfigError as err:
         if err.parameter.startswith("controller."):
@@ -86,7 +86,7 @@ def validate(scenario: Scenario) -> None:
     """
     check_finite(scenario)
     c, p = scenario.controller, scenario.plant
-    gains_of(c)
+    gains_of(c, data_width(scenario, None))
     if not p.time_step > 0:
         raise ConfigError("plant.time_step", p.time_step, "a plant step in seconds > 0")
     if p.time_step > c.Ts * (1 + 1e-12):
@@ -112,6 +112,10 @@ def validate(scenario: Scenario) -> None:
         raise ConfigError("controller.actuation_delay_samples", c.actuation_delay_samples, "an integer >= 0")
     if scenario.trajectory.kind not in TRAJECTORY_KINDS:
         raise ConfigError("trajectory.kind", scenario.trajectory.kind, f"one of {TRAJECTORY_KINDS}")
+    if scenario.robot == "serial":
+        return  # the rest needs the robot's model: serial.validate_serial
+    if scenario.robot != "puu3":
+        raise ConfigError("robot", scenario.robot, "'puu3' or 'serial'")
     _check_vector(scenario.trajectory.start_W, "trajectory.start_W", "m")
     traj = reference_trajectory(scenario.trajectory)
     T = scenario.end_time
@@ -149,44 +153,61 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
 
     Returns the handles with ``diagram = None``; several scenarios can share one builder (each
     gets its own plant and SceneGraph), e.g. to show two controllers side by side in Meshcat.
+    The robot is the 3-PUU (``scenario.robot == "puu3"``) or a serial robot from an SDF model
+    (``"serial"``); the controller and everything around it are the same.
     """
     validate(scenario)
-    robot = add_3puu(builder, scenario.plant, prefix=prefix)
+    c = scenario.controller
+    if scenario.robot == "serial":
+        from .serial import add_joint_sensors, add_serial_robot, validate_serial
+
+        robot = add_serial_robot(builder, scenario.serial, scenario.plant, prefix=prefix)
+        kin = robot.kinematics
+        validate_serial(scenario, kin)
+        q_port, q_dot_port = add_joint_sensors(builder, robot, prefix)
+        wrench_body = robot.frame.body()
+        p_BoBq_B = robot.frame.GetFixedPoseInBodyFrame().translation()
+    else:
+        robot = add_3puu(builder, scenario.plant, prefix=prefix)
+        kin = Puu3Kinematics(robot.geometry, robot.gravity_W)
+        sensors = builder.AddNamedSystem(prefix + "sensors", MeasuredSliders(robot))
+        builder.Connect(robot.plant.get_state_output_port(robot.model_instance), sensors.get_input_port(0))
+        q_port, q_dot_port = sensors.GetOutputPort("q_measured"), sensors.GetOutputPort("q_dot_measured")
+        wrench_body, p_BoBq_B = robot.platform, np.zeros(3)
     plant = robot.plant
-    gains = gains_of(scenario.controller)
-    kin = Puu3Kinematics(robot.geometry, robot.gravity_W)
-    law = ImpedanceControlLaw(gains, kin, scenario.controller.derivative, scenario.controller.history_start)
-    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(law, scenario.controller.actuation_delay_samples))
-    sensors = builder.AddNamedSystem(prefix + "sensors", MeasuredSliders(robot))
-    builder.Connect(plant.get_state_output_port(robot.model_instance), sensors.get_input_port(0))
-    builder.Connect(sensors.GetOutputPort("q_measured"), ctrl.GetInputPort("q_measured"))
-    traj = reference_trajectory(scenario.trajectory)
+    gains = gains_of(c, kin.num_x)
+    law = ImpedanceControlLaw(gains, kin, c.derivative, c.history_start)
+    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(law, c.actuation_delay_samples))
+    builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
+    traj = reference_trajectory(scenario.trajectory, kin.num_x)
     ref = builder.AddNamedSystem(prefix + "reference", trajectory_source(traj))
     builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
     if law.derivative == "measured_velocity":
         ref_dot = builder.AddNamedSystem(prefix + "reference_dot", trajectory_source(traj.derivative(1)))
         builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
-        builder.Connect(sensors.GetOutputPort("q_dot_measured"), ctrl.GetInputPort("q_dot_measured"))
+        builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
     builder.Connect(ctrl.GetOutputPort("actuation"), robot.actuation_input_port)
     w = scenario.wrench
-    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, robot.platform,
-                                                           step_wrench(w.force_W, w.torque_W, w.t_start)))
+    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(
+        plant, wrench_body, step_wrench(w.force_W, w.torque_W, w.t_start), p_BoBq_B))
     if np.any(w.force_W) or np.any(w.torque_W):  # a zero wrench need not cost a call every step
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    h = scenario.health
-    observer = builder.AddNamedSystem(prefix + "observer", PlatformObserver(
-        robot, h.check_period, h.max_closure_m, h.max_rotation_rad))
-    builder.Connect(plant.get_state_output_port(), observer.get_input_port(0))
+    observer = None
+    if scenario.robot != "serial":
+        h = scenario.health
+        observer = builder.AddNamedSystem(prefix + "observer", PlatformObserver(
+            robot, h.check_period, h.max_closure_m, h.max_rotation_rad))
+        builder.Connect(plant.get_state_output_port(), observer.get_input_port(0))
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
         from pydrake.geometry import MeshcatVisualizerParams
 
         params = MeshcatVisualizerParams(prefix=prefix.rstrip('_/') or 'visualizer')
         MeshcatVisualizer.AddToBuilder(builder, robot.scene_graph, meshcat, params)
-    Ts = scenario.controller.Ts
+    Ts = c.Ts
     loggers = {
         "xd": LogVectorOutput(ref.get_output_port(), builder, Ts),
-        "q": LogVectorOutput(sensors.GetOutputPort("q_measured"), builder, Ts),
+        "q": LogVectorOutput(q_port, builder, Ts),
         "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
         "x_ctrl": LogVectorOutput(ctrl.GetOutputPort("x_measured"), builder, Ts),
         "e": LogVectorOutput(ctrl.GetOutputPort("error"), builder, Ts),
@@ -214,6 +235,8 @@ class Signals:
     scenario: Scenario
     # The simulator's full state at each sample (plant positions then velocities).
     plant_state: np.ndarray | None = None
+    # Serial robots: (position unit, effort unit) of each joint.
+    joint_units: list | None = None
 
     def __getitem__(self, name) -> np.ndarray:
         if name in ("xp", "closure", "rotation") and name not in self.data:
@@ -222,13 +245,24 @@ class Signals:
             self.data.update(xp=platform[:, :3], closure=platform[:, 3], rotation=platform[:, 4])
         return self.data[name]
 
+    @property
+    def spec(self) -> dict:
+        """{signal: [(component, unit), ...]} of this run's robot."""
+        if self.scenario.robot == "serial":
+            from .serial import serial_signal_spec
+
+            return serial_signal_spec(self.scenario, self.joint_units)
+        return {name: [(c, unit) for c in comps] for name, (comps, unit) in SIGNALS.items()}
+
     def columns(self) -> tuple[list[str], np.ndarray]:
         """(header, table) with one row per sample: t_s then f"{name}_{component}_{unit}"."""
         names = ["t_s"]
         cols = [self.t[:, None]]
-        for name, (comps, unit) in SIGNALS.items():
-            u = unit.replace("^alpha", f"{self.scenario.controller.alpha:g}").replace("/", "_per_")
-            names += [f"{name}_{c}_{u}" if c else f"{name}_{u}" for c in comps]
+        alpha = f"{self.scenario.controller.alpha:g}"
+        for name, comps in self.spec.items():
+            for c, unit in comps:
+                u = unit.replace("^alpha", alpha).replace("/", "_per_").replace(" ", "_")
+                names.append(f"{name}_{c}_{u}" if c else f"{name}_{u}")
             cols.append(self[name].reshape(len(self.t), -1))
         return names, np.hstack(cols)
 
@@ -257,6 +291,22 @@ def platform_signals(robot: Puu3Handles, states: np.ndarray) -> np.ndarray:
     return out
 
 
+def data_width(scenario: Scenario, q) -> int:
+    """Number of external coordinates of a run: 3, or 4 for a serial robot in Schoenflies motion."""
+    if scenario.robot == "serial":
+        from .serial import COORDINATES
+
+        return len(COORDINATES[scenario.serial.coordinates])
+    return 3
+
+
+def generalized_force(scenario: Scenario) -> np.ndarray:
+    """The external wrench in the external coordinates: F_W, and the torque about z for yaw."""
+    w = scenario.wrench
+    F = np.asarray(w.force_W, dtype=float)
+    return np.append(F, w.torque_W[2]) if data_width(scenario, None) == 4 else F
+
+
 def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signals:
     """Run ``scenario`` from its start pose at rest; return its signals from 0 to its end time.
 
@@ -267,7 +317,13 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
     diagram, robot = handles.diagram, handles.robot
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
-    set_platform_position(robot, robot.plant.GetMyMutableContextFromRoot(context), scenario.trajectory.start_W)
+    plant_context = robot.plant.GetMyMutableContextFromRoot(context)
+    if scenario.robot == "serial":
+        from .serial import set_serial_start
+
+        set_serial_start(robot, plant_context, scenario)
+    else:
+        set_platform_position(robot, plant_context, scenario.trajectory.start_W)
     Ts = scenario.controller.Ts
     T = scenario.end_time
     n_samples = int(round(T / Ts)) + 1
@@ -294,7 +350,13 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
         "e": ctrl("e"),
         "edot": ctrl("edot"),
         "efrac": ctrl("efrac"),
-        "F": plant_side("wrench")[:, :3],
+        # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
+        "F": plant_side("wrench")[:, [0, 1, 2, 5][:data_width(scenario, q)]],
     }
     assert all(len(v) == n_samples for v in data.values()), {k: len(v) for k, v in data.items()}
-    return Signals(t=t, data=data, scenario=scenario, plant_state=plant_side("state"))
+    units = None
+    if scenario.robot == "serial":
+        from .serial import joint_units
+
+        units = joint_units(robot.plant)
+    return Signals(t=t, data=data, scenario=scenario, plant_state=plant_side("state"), joint_units=units)

@@ -1,0 +1,71 @@
+"""KD, KDHD and KDHDc on a serial robot: a SCARA in Schoenflies motion (x, y, z, yaw).
+
+    python examples/scara_kdhd.py [--out examples_out/scara]
+
+A rectangular approach/depart reference (down, across with a 45° turn of the tool, up) and a push
+on the tool (a force and a torque about z) from t = 1 s, with the stiffness in a principal frame
+rotated 30° about z. The same figures as case study A, and its metrics per law.
+"""
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from kdhd_drake.metrics import integral_absolute_error, max_abs, total_effort
+from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.scenario import (ControllerConfig, Scenario, SerialRobotConfig, TrajectoryConfig,
+                                 WrenchConfig)
+from kdhd_drake.plant import PlantConfig
+from kdhd_drake.simulation import simulate
+
+UP, DOWN = 0.10, 0.0  # tool heights [m]
+A = [0.45, 0.25]  # approach point (x, y) [m]
+B = [0.35, 0.40]  # depart point (x, y) [m]
+TURN = np.pi / 4  # tool rotation between A and B [rad]
+
+
+def scenario(law="KDHD", duration=5.0) -> Scenario:
+    times = [0.0, 0.5, 1.5, 2.0, 3.0, 3.5, 5.0]
+    pts = [[*A, UP, 0.0], [*A, DOWN, 0.0], [*A, DOWN, 0.0], [*B, DOWN, TURN], [*B, DOWN, TURN],
+           [*B, UP, TURN], [*B, UP, TURN]]
+    return Scenario(
+        name=f"scara_{law}",
+        robot="serial",
+        serial=SerialRobotConfig(model="scara.sdf", end_effector_frame="tool_frame", coordinates="schoenflies",
+                                 q_guess=[0.3, 1.2, 0.0, 0.0]),
+        plant=PlantConfig(time_step=0.001, gravity=True),
+        controller=ControllerConfig(law=law, k_P=[3e3, 1e3, 2e3, 20.0], principal_rotation_z_deg=30.0,
+                                    comparison="II", mass_P=[8.0, 8.0, 2.5, 0.01]),
+        trajectory=TrajectoryConfig(kind="piecewise_linear", start_W=pts[0], times=times, positions_W=pts),
+        wrench=WrenchConfig(force_W=[0.0, 0.0, -10.0], torque_W=[0.0, 0.0, 0.2], t_start=1.0),
+        duration=duration)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="examples_out/scara")
+    ap.add_argument("--duration", type=float, default=5.0)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [simulate(scenario(law, args.duration)) for law in ("KD", "KDHD", "KDHDc")]
+    plot_external_coordinates(runs, out / "scara_coordinates.png", "SCARA: external coordinates")
+    plot_actuation_forces(runs, out / "scara_efforts.png", "SCARA: joint efforts")
+    print("law    | max |tau| (N m, N m, N, N m)   | E_tot  | e_max x, y, z [mm], yaw [mrad] | IAE [mm s | mrad s]")
+    rows = {}
+    for sig in runs:
+        e = sig["e"]
+        rows[sig.scenario.controller.law] = dict(
+            tau_max=max_abs(sig["tau"]), E_tot=total_effort(sig.t, sig["tau"]),
+            e_max=max_abs(e) * 1e3, iae=integral_absolute_error(sig.t, e) * 1e3)
+        r = rows[sig.scenario.controller.law]
+        print(f"{sig.scenario.controller.law:6s} | {np.round(r['tau_max'], 2)} | {r['E_tot']:.1f} | "
+              f"{np.round(r['e_max'], 2)} | {np.round(r['iae'], 2)}")
+    print(f"figures in {out}/")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
