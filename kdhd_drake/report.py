@@ -65,13 +65,21 @@ def write_table3_md(out, tables, readings):
     parts = ["# Table 3: ours / paper (difference)", "",
              "Each cell: our value / the paper's value (our difference from it, in percent). Units as in Table 3.",
              "Settling time: from the end of phase 1, to within 2% of the commanded 0.1 m (a 2 mm band about the",
-             "reference), located by linear interpolation between samples (phase-3 values are in the CSV files).", ""]
+             "reference), located by linear interpolation between samples; the phase-3 values (from the end of",
+             "phase 3, searched in phase 4) are at the end of this page.", ""]
     for r in (AS_WRITTEN, BEST):
         parts += [f"## {r.label}", "", f"`{'table3.csv' if r is AS_WRITTEN else 'table3_best.csv'}`", "",
                   _cell_table(tables[r.key]), ""]
     parts += ["## Mean absolute difference per metric group", "", _summary_table([AS_WRITTEN, BEST], tables), "",
               "## The paper's averaged claims", "",
-              _claims_table(tables, [("as_written", "ours, as written"), ("best", "ours, best-supported")]), ""]
+              _claims_table(tables, [("as_written", "ours, as written"), ("best", "ours, best-supported")]), "",
+              "## Settling times after phase 3 (the paper reports phase 1 only)", "",
+              "| comp. | law | t_ramp | " + " | ".join(f"{r.key}: ts3 x, y, z [s]" for r in (AS_WRITTEN, BEST)) + " |",
+              "|---|---|---|---|---|"]
+    for a, b in zip(tables[AS_WRITTEN.key], tables[BEST.key]):
+        cells = [", ".join(f"{row[f'ts3_{ax}_s']:.4f}" for ax in "xyz") for row in (a, b)]
+        parts.append(f"| {a['comparison']} | {a['law']} | {a['t_ramp_s']:g} | " + " | ".join(cells) + " |")
+    parts.append("")
     atomic_write_text(out / "table3.md", "\n".join(parts))
 
 

@@ -65,3 +65,16 @@ def test_controller_ports_are_named():
         assert c.HasInputPort(name)
     for name in ("actuation", "x_measured", "error", "error_dot", "error_frac"):
         assert c.HasOutputPort(name)
+
+
+def test_measured_velocity_derivative_gives_the_same_steady_state_and_a_similar_transient():
+    # x_dot = J_p^-1 q_dot instead of the backward difference: the same static stiffness, and at
+    # Ts = 5 ms a transient that differs by about half a sample of phase.
+    base = cases.case_a("I", "KD", 0.5)
+    bd = simulate(cases.with_changes(base, duration=2.0))
+    mv = simulate(cases.with_changes(base, duration=2.0, controller__derivative="measured_velocity"))
+    assert np.max(np.abs(mv["x"] - bd["x"])) < 2e-3  # m, on a 0.1 m move
+    assert np.max(np.abs(mv["x"] - bd["x"])) > 1e-6  # really another derivative
+    b = cases.with_changes(cases.case_b("KDHDc"), controller__derivative="measured_velocity")
+    sig = simulate(b)
+    np.testing.assert_allclose(sig["x"][-1] - sig["xd"][-1], [0.005, 0.005, 0.1], rtol=1e-3)
