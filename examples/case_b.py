@@ -10,7 +10,8 @@ import numpy as np
 
 from kdhd_drake import cases
 from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
-from kdhd_drake.simulation import gains_of, simulate
+from kdhd_drake.runner import run_metrics
+from kdhd_drake.simulation import simulate
 
 
 def main(argv=None):
@@ -23,10 +24,9 @@ def main(argv=None):
     plot_external_coordinates(runs, out / "case_b_coordinates.png", "Case B: external coordinates")
     plot_actuation_forces(runs, out / "case_b_forces.png", "Case B: actuation forces")
     for sig in runs:
-        g = gains_of(sig.scenario.controller)
-        expected = np.linalg.solve(g.static_stiffness, sig.scenario.wrench.force_W)
-        print(f"{sig.scenario.controller.law:6s} displacement {np.round((sig['x'][-1] - sig['xd'][-1]) * 1e3, 4)} mm,"
-              f" analytic {np.round(expected * 1e3, 4)} mm")
+        m = run_metrics(sig)
+        print(f"{m['law']:6s} displacement {np.round(m['final_displacement_mm'], 4)} mm, "
+              f"analytic {np.round(m['static_displacement_expected_mm'], 4)} mm")
     print(f"figures in {out}/")
 
 

@@ -29,6 +29,18 @@ def _effort_label(j, sig):
     return f"$\\tau_{j + 1}$ [{unit}]"
 
 
+def _finish(fig, axes, path, title):
+    """Legend, labels and title of a one-column figure; write it and close it."""
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    if title:
+        axes[0].set_title(title, fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_external_coordinates(runs, path, title="", relative=True):
     """x, y, z of each run (and the reference of the first), one panel per axis [mm]."""
     ref = runs[0]
@@ -43,14 +55,7 @@ def plot_external_coordinates(runs, path, title="", relative=True):
                     label=_label(sig))
         ax.set_ylabel(label if relative else label.replace(" - start", ""))
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    if title:
-        axes[0].set_title(title, fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, path, title)
 
 
 def plot_actuation_forces(runs, path, title=""):
@@ -63,14 +68,7 @@ def plot_actuation_forces(runs, path, title=""):
                     label=_label(sig))
         ax.set_ylabel(_effort_label(j, runs[0]))
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    if title:
-        axes[0].set_title(title, fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, path, title)
 
 
 def plot_run(sig, path):
