@@ -10,7 +10,6 @@ Prints a Markdown table of:
 import argparse
 import os
 import platform
-import sys
 import tempfile
 import time
 import timeit

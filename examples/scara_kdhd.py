@@ -8,7 +8,6 @@ rotated 30° about z. The same figures as case study A, and its metrics per law.
 """
 
 import argparse
-import dataclasses
 from pathlib import Path
 
 import numpy as np

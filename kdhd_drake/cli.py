@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import ConfigError, KdhdError, SimulationHealthError, WorkspaceError
+from .errors import ConfigError, SimulationHealthError, WorkspaceError
 
 
 class _Parser(argparse.ArgumentParser):

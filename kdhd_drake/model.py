@@ -25,13 +25,12 @@ hangs straight down), so the platform can only translate.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ConfigError
-from .kinematics import DEFAULT_GEOMETRY, E_Z, Puu3Geometry, check_pose, inverse_kinematics, lower_u_angles
+from .kinematics import DEFAULT_GEOMETRY, E_Z, Puu3Geometry
 
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
 LEG_INERTIA_MODELS = ("thin_rod", "point_mass")

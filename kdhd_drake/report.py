@@ -84,7 +84,7 @@ def write_table3_md(out, tables, readings):
 
 
 def write_report(out, tables, steady_rows, figs, readings):
-    from .reproduce import AS_WRITTEN, BEST, claim_checks, differences, group_summary
+    from .reproduce import claim_checks, differences, group_summary
 
     write_table3_md(out, tables, readings)
     dw = differences(tables["as_written"])

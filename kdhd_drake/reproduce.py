@@ -6,8 +6,6 @@ a failed or interrupted run leaves no half-written results and never mixes two r
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import platform
 import shutil
@@ -22,10 +20,9 @@ import numpy as np
 
 from . import cases
 from .errors import ConfigError
-from .fractional import gl_weight_sum
 from .metrics import TABLE3_COLUMNS, table3_metrics
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
-from .paper import CLAIMS, METRIC_GROUPS, TABLE3
+from .paper import METRIC_GROUPS, TABLE3
 
 MARKER = ".kdhd-reproduce"
 COMPARISONS = ("I", "II", "III")

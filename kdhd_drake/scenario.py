@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
 
 from .errors import ConfigError
 
@@ -163,7 +162,6 @@ def check_finite(scenario: Scenario) -> None:
 
 def load_scenario(path) -> Scenario:
     """Load a Scenario from a YAML file; unknown keys and wrong types raise ConfigError."""
-    from pydrake.common.yaml import yaml_load_typed
 
     path = Path(path)
     try:

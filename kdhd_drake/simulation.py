@@ -19,7 +19,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from .control import ImpedanceControlLaw, Puu3Kinematics
 from .errors import ConfigError, SimulationHealthError, WorkspaceError
-from .impedance import check_law, make_gains
+from .impedance import ImpedanceGains, check_law, make_gains
 from .kinematics import check_pose
 from .control import DERIVATIVES
 from .fractional import HISTORY_STARTS
@@ -45,7 +45,7 @@ SIGNALS = {
 }
 
 
-def gains_of(controller, num_x: int = 3) -> "ImpedanceGains":
+def gains_of(controller, num_x: int = 3) -> ImpedanceGains:
     """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22).
 
     A bad value raises ConfigError naming it as a scenario key (``controller.k_P[1]``, ...).

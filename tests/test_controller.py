@@ -1,6 +1,5 @@
 """The controller system: timing, alignment of logs, and equivalence with the pure law."""
 
-import dataclasses
 
 import numpy as np
 import pytest

@@ -1,7 +1,6 @@
 """The examples run as a user would run them."""
 
 import runpy
-import sys
 from pathlib import Path
 
 import pytest

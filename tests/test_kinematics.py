@@ -1,6 +1,5 @@
 """3-PUU kinematics: IK/FK round trip, Jacobian by finite differences, workspace errors, statics."""
 
-import math
 
 import numpy as np
 import pytest

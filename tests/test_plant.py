@@ -1,6 +1,5 @@
 """The constrained 3-PUU MultibodyPlant: model file, closure fidelity, statics, inertia."""
 
-import math
 
 import numpy as np
 import pytest

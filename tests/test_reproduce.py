@@ -1,11 +1,8 @@
 """The main job: ``kdhd-drake reproduce`` end to end, against the paper's Table 3."""
 
 import csv
-import json
 import shutil
 import subprocess
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -3,7 +3,6 @@
 import dataclasses
 import math
 import runpy
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +10,6 @@ from pydrake.systems.framework import DiagramBuilder
 
 from kdhd_drake.errors import ConfigError, WorkspaceError
 from kdhd_drake.fractional import gl_weight_sum
-from kdhd_drake.impedance import half_damping_from_psi
 from kdhd_drake.plant import PlantConfig
 from kdhd_drake.scenario import SerialRobotConfig, load_scenario
 from kdhd_drake.serial import add_serial_robot, wrap_angle

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kdhd_drake.fractional import gl_weight_sum
-from kdhd_drake.impedance import damping_from_zeta, half_damping_from_psi, principal_to_world
+from kdhd_drake.impedance import half_damping_from_psi, principal_to_world
 from kdhd_drake.scenario import load_scenario
 from kdhd_drake.simulation import simulate
 
