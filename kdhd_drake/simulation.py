@@ -2,8 +2,9 @@
 
 Diagram: reference (TrajectorySource) -> ImpedanceController <- MeasuredSliders <- plant;
 controller -> plant actuation; WrenchSource -> plant applied spatial forces; PlatformObserver
-(simulator's platform pose, closure error) for validation. Every logged signal is sampled at the
-controller period Ts by a VectorLogSink from LogVectorOutput.
+(the 3-PUU's health check). A serial robot (``robot: serial``) swaps in its plant, joint sensors and
+PlantKinematics. Every logged signal is sampled at the controller period Ts by a VectorLogSink
+from LogVectorOutput; the simulator's state is logged too, for validation signals after the run.
 """
 
 from __future__ import annotations
@@ -225,9 +226,10 @@ def add_scenario(builder: DiagramBuilder, scenario: Scenario, prefix: str = "", 
 class Signals:
     """Logged signals of one run, sampled at t_k = k Ts, W frame, SI units.
 
-    ``data[name]`` is an array (samples x components); see SIGNALS for names and units. The
-    controller's own signals (tau, e, e^(1), e^(alpha)) are aligned with the sample that computed
-    them: row k holds what the controller computed from the measurement at t_k.
+    ``sig[name]`` is an array (samples x components); ``spec`` gives names and units (SIGNALS for
+    the 3-PUU). Row k holds the plant at t_k and what the controller computed from the measurement
+    at t_k (x, e, e^(1), e^(alpha), and tau, the effort held on [t_k, t_{k+1})). The 3-PUU's
+    validation signals (xp, closure, rotation) are computed from ``plant_state`` when first read.
     """
 
     t: np.ndarray
