@@ -6,11 +6,9 @@
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from kdhd_drake import cases
 from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
-from kdhd_drake.runner import run_metrics
+from kdhd_drake.runner import steady_state_summary
 from kdhd_drake.simulation import simulate
 
 
@@ -24,9 +22,7 @@ def main(argv=None):
     plot_external_coordinates(runs, out / "case_b_coordinates.png", "Case B: external coordinates")
     plot_actuation_forces(runs, out / "case_b_forces.png", "Case B: actuation forces")
     for sig in runs:
-        m = run_metrics(sig)
-        print(f"{m['law']:6s} displacement {np.round(m['final_displacement_mm'], 4)} mm, "
-              f"analytic {np.round(m['static_displacement_expected_mm'], 4)} mm")
+        print(steady_state_summary(sig))
     print(f"figures in {out}/")
 
 

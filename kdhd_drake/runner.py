@@ -45,6 +45,13 @@ def run_metrics(sig) -> dict:
     return out
 
 
+def steady_state_summary(sig) -> str:
+    """One line: the run's final displacement beside the analytic static one [mm]."""
+    m = run_metrics(sig)
+    return (f"{m['law']:6s} displacement {np.round(m['final_displacement_mm'], 4)} mm, "
+            f"analytic {np.round(m['static_displacement_expected_mm'], 4)} mm")
+
+
 def write_run(sig, out_dir) -> Path:
     from .plotting import plot_run
 
