@@ -65,8 +65,8 @@ SENSITIVITY = [
 
 
 def _run_key(s):
-    c, p = s.controller, s.plant
-    return (s.name, p.leg_inertia, p.time_step, c.n, c.actuation_delay_samples, tuple(s.wrench.force_W))
+    """Identical scenarios share one run: the key is the whole scenario, field by field."""
+    return repr(s)
 
 
 def _simulate(scenario):
@@ -195,18 +195,13 @@ def claim_checks(rows):
 
 
 def _steady_rows(results, steady_specs):
-    from .simulation import gains_of
+    from .runner import steady_state_displacement
 
     rows = []
     for case, label, s in steady_specs:
-        sig = results[_run_key(s)]
-        g = gains_of(s.controller)
-        F = np.asarray(s.wrench.force_W, dtype=float)
-        # Analytic: K^-1 F for KD and KDHDc, (K + W/Ts^alpha HD)^-1 F for KDHD.
-        expected = np.linalg.solve(g.static_stiffness, F)
-        disp = sig["x"][-1] - sig["xd"][-1]
+        disp, expected = steady_state_displacement(results[_run_key(s)])
         for j, axis in enumerate("xyz"):
-            rows.append([case, s.controller.law, *F, axis, disp[j] * 1e3, expected[j] * 1e3])
+            rows.append([case, s.controller.law, *s.wrench.force_W, axis, disp[j] * 1e3, expected[j] * 1e3])
     return rows
 
 

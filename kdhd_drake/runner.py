@@ -12,15 +12,23 @@ from .scenario import load_scenario
 from .simulation import gains_of, simulate
 
 
-def run_metrics(sig) -> dict:
-    """Metrics of any run: effort, errors, and the steady-state displacement against the analytic one."""
+def steady_state_displacement(sig) -> tuple[np.ndarray, np.ndarray]:
+    """(x - x_d at the last sample, the analytic static displacement), external coordinates [m, rad].
+
+    Analytic: K^-1 F for KD and KDHDc, (K + W_alpha(n)/Ts^alpha HD)^-1 F for KDHD.
+    """
     from .simulation import generalized_force
 
-    s = sig.scenario
     e = sig["e"]  # x_d - x (the yaw wrapped)
-    g = gains_of(s.controller, e.shape[1])
-    expected = np.linalg.solve(g.static_stiffness, generalized_force(s))
-    final_disp = -e[-1]
+    g = gains_of(sig.scenario.controller, e.shape[1])
+    return -e[-1], np.linalg.solve(g.static_stiffness, generalized_force(sig.scenario))
+
+
+def run_metrics(sig) -> dict:
+    """Metrics of any run: effort, errors, and the steady-state displacement against the analytic one."""
+    s = sig.scenario
+    e = sig["e"]
+    final_disp, expected = steady_state_displacement(sig)
     out = {
         "scenario": s.name,
         "law": s.controller.law,
@@ -47,9 +55,9 @@ def run_metrics(sig) -> dict:
 
 def steady_state_summary(sig) -> str:
     """One line: the run's final displacement beside the analytic static one [mm]."""
-    m = run_metrics(sig)
-    return (f"{m['law']:6s} displacement {np.round(m['final_displacement_mm'], 4)} mm, "
-            f"analytic {np.round(m['static_displacement_expected_mm'], 4)} mm")
+    disp, expected = steady_state_displacement(sig)
+    return (f"{sig.scenario.controller.law:6s} displacement {np.round(disp * 1e3, 4)} mm, "
+            f"analytic {np.round(expected * 1e3, 4)} mm")
 
 
 def write_run(sig, out_dir) -> Path:

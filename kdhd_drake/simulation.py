@@ -87,7 +87,7 @@ def validate(scenario: Scenario) -> None:
     """
     check_finite(scenario)
     c, p = scenario.controller, scenario.plant
-    gains_of(c, data_width(scenario, None))
+    gains_of(c, data_width(scenario))
     if not p.time_step > 0:
         raise ConfigError("plant.time_step", p.time_step, "a plant step in seconds > 0")
     if p.time_step > c.Ts * (1 + 1e-12):
@@ -105,7 +105,7 @@ def validate(scenario: Scenario) -> None:
     for name in ("max_closure_m", "max_rotation_rad", "check_period"):
         if not getattr(h, name) > 0:
             raise ConfigError(f"health.{name}", getattr(h, name), "a number > 0")
-    if scenario.controller.derivative not in DERIVATIVES:
+    if c.derivative not in DERIVATIVES:
         raise ConfigError("controller.derivative", c.derivative, f"one of {DERIVATIVES}")
     if c.history_start not in HISTORY_STARTS:
         raise ConfigError("controller.history_start", c.history_start, f"one of {HISTORY_STARTS}")
@@ -293,7 +293,7 @@ def platform_signals(robot: Puu3Handles, states: np.ndarray) -> np.ndarray:
     return out
 
 
-def data_width(scenario: Scenario, q) -> int:
+def data_width(scenario: Scenario) -> int:
     """Number of external coordinates of a run: 3, or 4 for a serial robot in Schoenflies motion."""
     if scenario.robot == "serial":
         from .serial import COORDINATES
@@ -306,7 +306,7 @@ def generalized_force(scenario: Scenario) -> np.ndarray:
     """The external wrench in the external coordinates: F_W, and the torque about z for yaw."""
     w = scenario.wrench
     F = np.asarray(w.force_W, dtype=float)
-    return np.append(F, w.torque_W[2]) if data_width(scenario, None) == 4 else F
+    return np.append(F, w.torque_W[2]) if data_width(scenario) == 4 else F
 
 
 def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signals:
@@ -353,7 +353,7 @@ def simulate(scenario: Scenario, handles: DiagramHandles | None = None) -> Signa
         "edot": ctrl("edot"),
         "efrac": ctrl("efrac"),
         # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
-        "F": plant_side("wrench")[:, [0, 1, 2, 5][:data_width(scenario, q)]],
+        "F": plant_side("wrench")[:, [0, 1, 2, 5][:data_width(scenario)]],
     }
     assert all(len(v) == n_samples for v in data.values()), {k: len(v) for k, v in data.items()}
     units = None
