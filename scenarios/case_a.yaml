@@ -13,6 +13,7 @@ trajectory:
   t_ramp: 0.5           # s
   t_stop: 3.0           # s
 plant:
-  time_step: 0.001      # s
   gravity: false
   leg_inertia: thin_rod # or point_mass
+plant_config:           # Drake's MultibodyPlantConfig
+  time_step: 0.001      # s, the plant's discrete step (SAP)

@@ -8,8 +8,9 @@ serial:
   end_effector_frame: tool_frame
   coordinates: schoenflies         # x, y, z [m] and yaw [rad]
   q_guess: [0.3, 1.2, 0.0, 0.0]
-plant:
+plant_config:
   time_step: 0.001
+plant:
   gravity: true                    # compensated from the plant's gravity generalized forces
 controller:
   law: KDHD

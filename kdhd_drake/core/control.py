@@ -7,6 +7,7 @@ parallel robot (q_dot = J_p x_dot, tau = J_p^-T f, eqs. 6, 10, 24) and a serial 
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,30 +15,36 @@ import numpy as np
 from .errors import ConfigError
 from .fractional import GLDifferentiator, HISTORY_STARTS, backward_difference
 from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
-from .kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
+from .puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
 
 DERIVATIVES = ("backward_difference", "measured_velocity")
 
 
-class RobotKinematics:
-    """What the controller needs to know of a robot.
+class RobotKinematics(ABC):
+    """What the controller needs to know of a robot (the robot-kinematics interface).
 
-    ``kind``: ``"parallel"`` (``jacobian`` returns J_p, q_dot = J_p x_dot) or ``"serial"``
-    (``jacobian`` returns J_s, x_dot = J_s q_dot). ``num_q``, ``num_x``: sizes of the joint and
-    external coordinates.
+    Attributes: ``kind`` is ``"parallel"`` (``jacobian`` returns J_p, q_dot = J_p x_dot, eq. 7) or
+    ``"serial"`` (``jacobian`` returns J_s, x_dot = J_s q_dot, eq. 12); ``num_q`` and ``num_x`` are
+    the sizes of the joint coordinates q and the external coordinates x.
+
+    Subclasses implement :meth:`forward` and :meth:`jacobian`; :meth:`gravity_effort` and
+    :meth:`error` have defaults (no gravity; e = x_d - x).
     """
 
     kind = "parallel"
     num_q = 3
     num_x = 3
 
+    @abstractmethod
     def forward(self, q) -> np.ndarray:
-        raise NotImplementedError
+        """x(q): the external coordinates (W frame) of joint positions q."""
 
+    @abstractmethod
     def jacobian(self, q, x) -> np.ndarray:
-        raise NotImplementedError
+        """J_p (parallel) or J_s (serial) at the consistent pair (q, x = forward(q))."""
 
     def gravity_effort(self, q, x) -> np.ndarray:
+        """tau_g(q): the joint efforts that hold the robot still against gravity."""
         return np.zeros(self.num_q)
 
     def error(self, x_d, x) -> np.ndarray:
@@ -45,10 +52,12 @@ class RobotKinematics:
         return x_d - x
 
     def external_velocity(self, q, x, q_dot, J=None) -> np.ndarray:
+        """x_dot from q_dot: J_p^-1 q_dot (parallel) or J_s q_dot (serial)."""
         J = self.jacobian(q, x) if J is None else J
         return np.linalg.solve(J, q_dot) if self.kind == "parallel" else J @ q_dot
 
     def joint_effort(self, q, x, wrench, J=None) -> np.ndarray:
+        """tau = J_p^-T f + tau_g (eqs. 6, 10, 24) or J_s^T f + tau_g (eqs. 13, 14)."""
         J = self.jacobian(q, x) if J is None else J
         tau_g = self.gravity_effort(q, x)
         if self.kind == "parallel":
@@ -57,7 +66,7 @@ class RobotKinematics:
 
 
 class Puu3Kinematics(RobotKinematics):
-    """Closed-form kinematics of the 3-PUU (:mod:`kdhd_drake.kinematics`), x = platform origin, W frame."""
+    """Closed-form kinematics of the 3-PUU (:mod:`kdhd_drake.core.puu3_kinematics`), x = platform origin, W frame."""
 
     kind = "parallel"
     num_q = 3
@@ -78,7 +87,7 @@ class Puu3Kinematics(RobotKinematics):
         return gravity_effort(x, self.g_W, self.geom) if self._gravity else np.zeros(3)
 
 
-@dataclass
+@dataclass(eq=False)
 class ControllerOutput:
     """What one sample produces (all W frame, SI): effort tau, and the signals behind it."""
 

@@ -110,7 +110,7 @@ def half_damping_from_psi(k, m, psi):
     return np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** 0.75 * np.asarray(m, dtype=float) ** 0.25
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ImpedanceGains:
     """World-frame gains of one law, with the fractional filter that goes with them.
 

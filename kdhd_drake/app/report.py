@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .metrics import TABLE3_COLUMNS
+from ..core.metrics import TABLE3_COLUMNS
+from ..core.paper import CLAIMS, METRIC_GROUPS, TABLE3
+from ..core.table3 import claim_checks, differences, group_summary, kdhd_vs_kd
 from .outputs import atomic_write_text
-from .paper import CLAIMS, METRIC_GROUPS, TABLE3
+from .readings import AS_WRITTEN, BEST
 
 SHORT = {"tau1_max_N": "τ1max N", "tau2_max_N": "τ2max N", "tau3_max_N": "τ3max N", "E_tot_N2s": "Etot N²s",
          "emax_x_mm": "ex,max mm", "emax_y_mm": "ey,max mm", "emax_z_mm": "ez,max mm", "iae_x_mm_s": "IAEx mm·s",
@@ -18,8 +20,6 @@ def _fmt(v):
 
 
 def _cell_table(rows):
-    from .reproduce import differences
-
     d = differences(rows)
     head = "| comp. | law | t_ramp | " + " | ".join(SHORT[c] for c in TABLE3_COLUMNS) + " |"
     lines = [head, "|" + "---|" * (3 + len(TABLE3_COLUMNS))]
@@ -31,8 +31,6 @@ def _cell_table(rows):
 
 
 def _summary_table(readings, tables):
-    from .reproduce import differences, group_summary
-
     groups = list(METRIC_GROUPS)
     lines = ["| reading | " + " | ".join(groups) + " | worst cell | KD t_ramp 0.5 rows | other rows |",
              "|" + "---|" * (len(groups) + 4)]
@@ -46,8 +44,6 @@ def _summary_table(readings, tables):
 
 
 def _claims_table(tables, keys_labels):
-    from .reproduce import kdhd_vs_kd
-
     paper_check = kdhd_vs_kd(TABLE3)
     ours = {k: kdhd_vs_kd(tables[k]) for k, _ in keys_labels}
     lines = ["| KDHD vs KD, mean variation | paper (text) | paper's Table 3, recomputed | "
@@ -60,8 +56,6 @@ def _claims_table(tables, keys_labels):
 
 
 def write_table3_md(out, tables, readings):
-    from .reproduce import AS_WRITTEN, BEST
-
     parts = ["# Table 3: ours / paper (difference)", "",
              "Each cell: our value / the paper's value (our difference from it, in percent). Units as in Table 3.",
              "Settling time: from the end of phase 1, to within 2% of the commanded 0.1 m (a 2 mm band about the",
@@ -84,8 +78,6 @@ def write_table3_md(out, tables, readings):
 
 
 def write_report(out, tables, steady_rows, figs, readings):
-    from .reproduce import claim_checks, differences, group_summary
-
     write_table3_md(out, tables, readings)
     dw = differences(tables["as_written"])
     db = differences(tables["best"])

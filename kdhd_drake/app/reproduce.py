@@ -12,56 +12,22 @@ import shutil
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
-from . import cases
-from .errors import ConfigError
-from .metrics import TABLE3_COLUMNS, table3_metrics
+from ..core.errors import ConfigError
+from ..core.metrics import TABLE3_COLUMNS, table3_metrics
+from ..core.paper import TABLE3
+from ..core.table3 import differences, group_summary
+from ..scenario import cases
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
-from .paper import METRIC_GROUPS, TABLE3
+from .readings import AS_WRITTEN, BEST, SENSITIVITY
 
 MARKER = ".kdhd-reproduce"
-COMPARISONS = ("I", "II", "III")
-RAMPS = (0.5, 1.0)
 LAWS_A = ("KD", "KDHD")
 LAWS_BC = ("KD", "KDHD", "KDHDc")
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One reading of how the paper's Table 3 was computed."""
-
-    key: str
-    label: str
-    leg_inertia: str = "thin_rod"
-    n_kdhd: int = 10  # eq. 2 memory n: n + 1 terms
-    delay_kd_fast: int = 0  # extra actuation delay [samples] in the KD rows with t_ramp = 0.5 s
-    delay_other: int = 0  # extra actuation delay [samples] in every other row
-    tau1_kdhd: str = "max_abs"  # tau_1 column of the KDHD rows: "max_abs" or "max_positive"
-
-    def scenario(self, comparison, law, t_ramp, k=1e3):
-        fast_kd = law == "KD" and t_ramp == 0.5
-        return cases.case_a(comparison, law, t_ramp, k, leg_inertia=self.leg_inertia,
-                            n=self.n_kdhd if law != "KD" else 10,  # n does not enter KD
-                            actuation_delay_samples=self.delay_kd_fast if fast_kd else self.delay_other)
-
-
-AS_WRITTEN = Reading("as_written", "paper as written: thin-rod legs, n = 10 (11 terms), largest abs(tau_i), no extra delay")
-BEST = Reading("best", "best-supported: point-mass legs, n = 9 (10 terms), KDHD tau_1 = largest positive, "
-                       "one extra sample of delay in the KD t_ramp = 0.5 s rows", "point_mass", 9, 1, 0, "max_positive")
-SENSITIVITY = [
-    AS_WRITTEN,
-    Reading("point_mass", "as written + legs as point masses at mid-length", leg_inertia="point_mass"),
-    Reading("n9", "as written + n = 9 (10 terms) in KDHD", n_kdhd=9),
-    Reading("tau1_pos", "as written + KDHD tau_1 column = largest positive tau_1", tau1_kdhd="max_positive"),
-    Reading("delay_all", "as written + one extra sample of actuation delay in every row", delay_kd_fast=1, delay_other=1),
-    Reading("delay_kd_fast", "as written + one extra sample of delay in the KD t_ramp = 0.5 s rows only", delay_kd_fast=1),
-    BEST,
-]
 
 
 def _run_key(s):
@@ -70,7 +36,7 @@ def _run_key(s):
 
 
 def _simulate(scenario):
-    from .simulation import simulate
+    from ..scenario.run import simulate
 
     return simulate(scenario)
 
@@ -122,6 +88,20 @@ def run_all(scenarios, jobs=None, progress=True):
     return results
 
 
+def write_run_scenarios(folder: Path, results) -> None:
+    """Every run's scenario as it ran (``kdhd-drake run`` runs it again), one YAML file per run,
+    named after the scenario and a hash of the whole of it."""
+    import hashlib
+
+    from ..scenario.schema import dump_scenario
+
+    folder.mkdir()
+    for key, sig in sorted(results.items()):
+        text = dump_scenario(sig.scenario)
+        digest = hashlib.sha256(text.encode()).hexdigest()[:10]
+        atomic_write_text(folder / f"{sig.scenario.name}-{digest}.yaml", text)
+
+
 def table3_rows(reading, results):
     rows = []
     for (comp, law, t_ramp) in TABLE3:
@@ -131,67 +111,6 @@ def table3_rows(reading, results):
                            tau1_reading=reading.tau1_kdhd if law == "KDHD" else "max_abs")
         rows.append({"comparison": comp, "law": law, "t_ramp_s": t_ramp, **m})
     return rows
-
-
-def differences(rows):
-    """Percent difference of every cell from Table 3: (ours - paper)/paper * 100."""
-    out = []
-    for r in rows:
-        paper = TABLE3[(r["comparison"], r["law"], r["t_ramp_s"])]
-        out.append([(r[c] - p) / p * 100.0 for c, p in zip(TABLE3_COLUMNS, paper)])
-    return np.array(out)
-
-
-def group_summary(diff):
-    idx = {c: i for i, c in enumerate(TABLE3_COLUMNS)}
-    return {g: float(np.mean(np.abs(diff[:, [idx[c] for c in cols]]))) for g, cols in METRIC_GROUPS.items()}
-
-
-def kdhd_vs_kd(rows_or_table):
-    """The paper's averaged claims: mean over the six cases (and axes/motors) of (KDHD - KD)/KD [%]."""
-    get = (lambda comp, law, tr: rows_or_table[(comp, law, tr)]) if isinstance(rows_or_table, dict) else \
-        (lambda comp, law, tr: [next(r for r in rows_or_table if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, law, tr))[c]
-                                for c in TABLE3_COLUMNS])
-    idx = {c: i for i, c in enumerate(TABLE3_COLUMNS)}
-    out = {}
-    for g, cols in METRIC_GROUPS.items():
-        vals = []
-        for comp in COMPARISONS:
-            for tr in RAMPS:
-                kd, hd = np.array(get(comp, "KD", tr)), np.array(get(comp, "KDHD", tr))
-                vals += [(hd[idx[c]] - kd[idx[c]]) / kd[idx[c]] * 100.0 for c in cols]
-        out[g] = float(np.mean(vals))
-    return out
-
-
-def claim_checks(rows):
-    """The paper's qualitative claims about KDHD vs KD, checked case by case."""
-    def pairs():
-        for comp in COMPARISONS:
-            for tr in RAMPS:
-                kd = next(r for r in rows if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, "KD", tr))
-                hd = next(r for r in rows if (r["comparison"], r["law"], r["t_ramp_s"]) == (comp, "KDHD", tr))
-                yield comp, tr, kd, hd
-
-    def count(cols, better):
-        n = ok = 0
-        fails = []
-        for comp, tr, kd, hd in pairs():
-            for c in cols:
-                n += 1
-                if better(hd[c], kd[c]):
-                    ok += 1
-                else:
-                    fails.append(f"{comp}/{tr:g} s {c}")
-        return ok, n, fails
-
-    return {
-        "KDHD has lower IAE on every axis in all six cases": count(METRIC_GROUPS["IAE"], lambda a, b: a < b),
-        "KDHD has lower maximum force on every motor in all six cases": count(METRIC_GROUPS["max motor force"], lambda a, b: a < b),
-        "KDHD has higher total effort in all six cases": count(METRIC_GROUPS["total effort"], lambda a, b: a > b),
-        "KDHD has lower maximum error (in most, not all, cells)": count(METRIC_GROUPS["maximum error"], lambda a, b: a < b),
-        "KDHD has lower settling time (in general)": count(METRIC_GROUPS["settling time"], lambda a, b: a < b),
-    }
 
 
 def _steady_rows(results, steady_specs):
@@ -245,6 +164,7 @@ def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
     steady = [("B", "B", cases.case_b(law)) for law in LAWS_BC]
     steady += [("C", f, cases.case_c(law, f)) for f in cases.CASE_C_FORCES for law in LAWS_BC]
     results = run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress)
+    write_run_scenarios(stage / "scenarios", results)
 
     tables = {r.key: table3_rows(r, results) for r in SENSITIVITY}
     header = ["comparison", "law", "t_ramp_s", *TABLE3_COLUMNS]

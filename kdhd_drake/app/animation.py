@@ -13,7 +13,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
 from .outputs import atomic_write_text
-from .plant import add_3puu
+from ..robots.puu3 import add_3puu
 
 SPACING_M = 1.0  # the robots' bases are this far apart along x (left to right in the default view)
 FRAME_RATE_HZ = 50.0
@@ -28,7 +28,7 @@ def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
     builder = DiagramBuilder()
     robots, visualizers = {}, []
     for label, sig in runs.items():
-        robot = add_3puu(builder, sig.scenario.plant, prefix=f"{label}_")
+        robot = add_3puu(builder, sig.scenario.plant_config, sig.scenario.plant, prefix=f"{label}_")
         robots[label] = robot
         visualizers.append(MeshcatVisualizer.AddToBuilder(
             builder, robot.scene_graph, meshcat, MeshcatVisualizerParams(prefix=label)))

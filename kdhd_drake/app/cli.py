@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import ConfigError, SimulationHealthError, WorkspaceError
+from ..core.errors import ConfigError, SimulationHealthError, WorkspaceError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -57,10 +57,10 @@ def main(argv=None) -> int:
 
             reproduce(args.out, jobs=args.jobs, animation=not args.no_animation)
         elif args.command == "write-model":
-            from .model import SDF_PATHS, write_sdf
+            from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
 
-            for leg, path in SDF_PATHS.items():
-                target = Path(args.out) / path.name if args.out else path
+            for leg, name in SDF_NAMES.items():
+                target = Path(args.out) / name if args.out else sdf_path(leg)
                 print(write_sdf(target, leg_inertia=leg))
     except (ConfigError, WorkspaceError) as err:
         print(f"kdhd-drake: error: {err}", file=sys.stderr)

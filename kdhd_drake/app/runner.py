@@ -1,4 +1,4 @@
-"""Run one scenario and write its results: signals.csv, metrics.json, and a plot."""
+"""Run one scenario and write its results: scenario.yaml, signals.csv, metrics.json, and a plot."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import integral_absolute_error, max_abs, total_effort
-from .outputs import ensure_writable_dir, write_csv, write_json
-from .scenario import load_scenario
-from .simulation import gains_of, simulate
+from ..core.metrics import integral_absolute_error, max_abs, table3_metrics, total_effort
+from ..scenario.run import simulate
+from ..scenario.schema import dump_scenario, load_scenario
+from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
 
 
 def steady_state_displacement(sig) -> tuple[np.ndarray, np.ndarray]:
@@ -17,11 +17,7 @@ def steady_state_displacement(sig) -> tuple[np.ndarray, np.ndarray]:
 
     Analytic: K^-1 F for KD and KDHDc, (K + W_alpha(n)/Ts^alpha HD)^-1 F for KDHD.
     """
-    from .simulation import generalized_force
-
-    e = sig["e"]  # x_d - x (the yaw wrapped)
-    g = gains_of(sig.scenario.controller, e.shape[1])
-    return -e[-1], np.linalg.solve(g.static_stiffness, generalized_force(sig.scenario))
+    return -sig["e"][-1], sig.resolved.static_displacement()  # e = x_d - x (the yaw wrapped)
 
 
 def run_metrics(sig) -> dict:
@@ -42,12 +38,8 @@ def run_metrics(sig) -> dict:
     }
     if e.shape[1] == 4:
         out["units_note"] = "the 4th coordinate is the yaw: its '_mm' entries are mrad (and mrad s)"
-    if s.robot == "puu3":
-        out["max_closure_error_m"] = float(np.max(sig["closure"]))
-        out["max_platform_rotation_rad"] = float(np.max(sig["rotation"]))
-    if s.trajectory.kind == "trapezoid" and s.robot == "puu3":
-        from .metrics import table3_metrics
-
+    out.update(sig.resolved.robot.run_metrics(sig))
+    if s.trajectory.kind == "trapezoid" and e.shape[1] == 3:
         out["table3"] = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], s.trajectory.t_ramp,
                                        s.trajectory.t_stop, float(np.max(np.abs(s.trajectory.displacement_W))))
     return out
@@ -61,10 +53,13 @@ def steady_state_summary(sig) -> str:
 
 
 def write_run(sig, out_dir) -> Path:
+    """Write a run's scenario (as it ran, every key: ``kdhd-drake run`` runs it again), signals,
+    metrics and plot into ``out_dir``."""
     from .plotting import plot_run
 
     out = ensure_writable_dir(out_dir)
     header, table = sig.columns()
+    atomic_write_text(out / "scenario.yaml", dump_scenario(sig.scenario))
     write_csv(out / "signals.csv", header, table.tolist())
     write_json(out / "metrics.json", run_metrics(sig))
     plot_run(sig, out / "plot.png")

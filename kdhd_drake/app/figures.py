@@ -10,9 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .metrics import TABLE3_COLUMNS  # noqa: E402
+from ..core.metrics import TABLE3_COLUMNS  # noqa: E402
+from ..core.paper import TABLE3  # noqa: E402
 from .outputs import save_figure  # noqa: E402
-from .paper import TABLE3  # noqa: E402
 from .plotting import plot_actuation_forces, plot_external_coordinates, plot_weight_sum  # noqa: E402
 
 

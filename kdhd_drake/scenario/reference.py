@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from .errors import ConfigError
+from ..core.errors import ConfigError
+from .schema import TRAJECTORY_KINDS
 
 
 def trapezoid_reference(start_W, displacement_W=(0.1, 0.1, 0.1), t_ramp=0.5, t_stop=3.0) -> PiecewisePolynomial:
@@ -43,9 +43,4 @@ def reference_trajectory(cfg, num_x: int = 3) -> PiecewisePolynomial:
         if pts.shape != (len(times), num_x):
             raise ConfigError("trajectory.positions_W", cfg.positions_W, f"{len(times)} points of {num_x} coordinates")
         return PiecewisePolynomial.FirstOrderHold(times, pts.T)
-    raise ConfigError("trajectory.kind", cfg.kind, "one of ('trapezoid', 'constant', 'piecewise_linear')")
-
-
-def trajectory_source(traj: PiecewisePolynomial) -> TrajectorySource:
-    """A TrajectorySource that holds the end value after the trajectory ends."""
-    return TrajectorySource(traj, output_derivative_order=0, zero_derivatives_beyond_limits=True)
+    raise ConfigError("trajectory.kind", cfg.kind, f"one of {TRAJECTORY_KINDS}")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError
+from ..core.errors import ConfigError
 
 
 def ensure_writable_dir(path) -> Path:

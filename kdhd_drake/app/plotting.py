@@ -102,7 +102,7 @@ def plot_run(sig, path):
 
 def plot_weight_sum(n_max, path, alpha=0.5):
     """Figure 1: W_alpha(n) against the filter order n."""
-    from .fractional import gl_weights
+    from ..core.fractional import gl_weights
 
     w = np.cumsum(gl_weights(alpha, n_max))
     n = np.arange(n_max + 1)

@@ -1,17 +1,51 @@
 """Scenarios as data: dataclasses loadable from YAML with ``pydrake.common.yaml.yaml_load_typed``.
 
 Every field is SI; vectors are in the world frame W (``_W``) or the principal frame P (``_P``).
+Drake's own configs are fields as in Drake's ``hardware_sim`` example: ``plant_config``
+(MultibodyPlantConfig: the plant's step and solver), ``simulator_config`` (SimulatorConfig) and
+``visualization`` (VisualizationConfig, used when a Meshcat is given).
 """
 
 
+import copyreg
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
+from pydrake.geometry import Rgba
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.visualization import VisualizationConfig
 
-from .errors import ConfigError
+from ..core.errors import ConfigError
+from ..robots.base import PlantConfig
+from ..robots.puu3 import default_plant_config
+from ..robots.serial import SerialRobotConfig
+
+TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
+
+
+def _drake_config(cls, values: dict):
+    return cls(**values)
+
+
+def _reduce_drake_config(config):
+    """Pickle Drake's config structs by their fields (pydrake's are not picklable), so that a
+    Scenario can go to a worker process."""
+    return _drake_config, (type(config), {f.name: getattr(config, f.name) for f in type(config).__fields__})
+
+
+def _rgba(values):
+    return Rgba(*values)
+
+
+for _cls in (MultibodyPlantConfig, SimulatorConfig, VisualizationConfig):
+    copyreg.pickle(_cls, _reduce_drake_config)
+copyreg.pickle(Rgba, lambda c: (_rgba, (tuple(c.rgba),)))
+ROBOTS = ("puu3", "serial")
 
 
 class ScenarioFileError(ConfigError):
@@ -20,13 +54,10 @@ class ScenarioFileError(ConfigError):
     def __init__(self, source: str, reason: str):
         super().__init__("scenario", source, "YAML keys and types of the Scenario schema")
         self.reason = reason
-        self.args = (f"scenario {source}: {reason} (see the Scenario dataclasses in kdhd_drake/scenario.py)",)
+        self.args = (f"scenario {source}: {reason} (see the Scenario dataclasses in kdhd_drake/scenario/schema.py)",)
 
     def __str__(self):
         return self.args[0]
-from .plant import PlantConfig
-
-TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
 
 
 @dataclass
@@ -40,6 +71,11 @@ class ControllerConfig:
     eqs. 17, 21, 22, or ``mass_P`` one per principal axis (kg m^2 for the yaw of Schoenflies motion).
     With four external coordinates (x, y, z, yaw) ``k_P`` has four values (the last in N m/rad) and
     a 3 x 3 ``R_WP`` (or the z rotation) acts on the translational block.
+
+    Filter: order ``alpha``, memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s];
+    ``derivative``: "backward_difference" (from the error history) or "measured_velocity";
+    ``history_start``: "first_sample" or "zeros"; ``actuation_delay_samples``: whole samples of
+    extra delay between a sample and its effort.
     """
 
     law: str = "KDHD"
@@ -81,7 +117,8 @@ class TrajectoryConfig:
 
 @dataclass
 class WrenchConfig:
-    """External wrench on the platform origin, W frame: a step at ``t_start`` [s]."""
+    """External wrench on the platform origin (or the end-effector frame), W frame: a step at
+    ``t_start`` [s] to ``force_W`` [N] and ``torque_W`` [N m]."""
 
     force_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     torque_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -100,29 +137,19 @@ class HealthConfig:
 
 
 @dataclass
-class SerialRobotConfig:
-    """A serial robot from an SDFormat model (used when ``Scenario.robot`` is ``"serial"``).
+class Scenario:
+    """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant).
 
-    model: the SDF file, relative to the package's models/ folder or absolute.
-    end_effector_frame: the frame whose origin is x (and whose z rotation is the yaw).
-    coordinates: "translation" (x, y, z) or "schoenflies" (x, y, z, yaw about z_W).
-    q_guess: joint positions to start the inverse kinematics of the start pose from.
+    ``robot``: "puu3" (the paper's parallel robot) or "serial" (an SDF model, see ``serial``).
     """
 
-    model: str = "scara.sdf"
-    end_effector_frame: str = "tool_frame"
-    coordinates: str = "schoenflies"
-    q_guess: list[float] = field(default_factory=list)
-
-
-@dataclass
-class Scenario:
-    """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant)."""
-
     name: str = "scenario"
-    robot: str = "puu3"  # "puu3" (the paper's parallel robot) or "serial" (see ``serial``)
+    robot: str = "puu3"
     serial: SerialRobotConfig = field(default_factory=SerialRobotConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
+    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     wrench: WrenchConfig = field(default_factory=WrenchConfig)
@@ -141,11 +168,21 @@ class Scenario:
         return 3.0
 
 
-def _walk_numbers(obj, prefix=""):
-    """Yield (dotted name, value) for every number in a nested dataclass/list structure."""
+def _fields(obj):
+    """(name, value) of a dataclass's fields or of a Drake config's (``__fields__``)."""
     if dataclasses.is_dataclass(obj):
-        for f in dataclasses.fields(obj):
-            yield from _walk_numbers(getattr(obj, f.name), f"{prefix}{f.name}" if not prefix else f"{prefix}.{f.name}")
+        return [(f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    if hasattr(type(obj), "__fields__"):
+        return [(f.name, getattr(obj, f.name)) for f in type(obj).__fields__]
+    return None
+
+
+def _walk_numbers(obj, prefix=""):
+    """Yield (dotted name, value) for every number in a nested config/list structure."""
+    fields = _fields(obj)
+    if fields is not None:
+        for name, value in fields:
+            yield from _walk_numbers(value, f"{prefix}.{name}" if prefix else name)
     elif isinstance(obj, (list, tuple)):
         for i, v in enumerate(obj):
             yield from _walk_numbers(v, f"{prefix}[{i}]")
@@ -160,9 +197,48 @@ def check_finite(scenario: Scenario) -> None:
             raise ConfigError(name, value, "a finite number")
 
 
-def load_scenario(path) -> Scenario:
-    """Load a Scenario from a YAML file; unknown keys and wrong types raise ConfigError."""
+_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 
+
+def with_changes(scenario: Scenario, changes: Optional[dict] = None, **keyword_changes) -> Scenario:
+    """A copy of ``scenario`` with fields changed by dotted path: ``{"controller.law": "KD",
+    "controller.k_P[2]": 2e3}``; as keywords, ``__`` stands for the dot (``controller__law="KD"``).
+    An unknown path is a ConfigError naming it. ``scenario`` itself is not changed."""
+    import copy
+
+    out = copy.deepcopy(scenario)
+    items = dict(changes or {})
+    items.update({k.replace("__", "."): v for k, v in keyword_changes.items()})
+    for path, value in items.items():
+        _set_path(out, path, value)
+    return out
+
+
+def _set_path(obj, path: str, value) -> None:
+    parts = path.split(".")
+    for depth, part in enumerate(parts):
+        m = _PART.match(part)
+        if m is None or not hasattr(obj, m.group(1)) or callable(getattr(obj, m.group(1))):
+            raise ConfigError(path, value, "a dotted path of Scenario fields (e.g. controller.k_P[2])")
+        name, indices = m.group(1), [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+        last = depth == len(parts) - 1
+        if last and not indices:
+            setattr(obj, name, value)
+            return
+        target = getattr(obj, name)
+        for j, i in enumerate(indices):
+            if not isinstance(target, list) or i >= len(target):
+                raise ConfigError(path, value, f"an index into {name} (it has {len(target) if isinstance(target, list) else 0} entries)")
+            if last and j == len(indices) - 1:
+                target[i] = value
+                return
+            target = target[i]
+        obj = target
+
+
+def load_scenario(path, defaults: Optional[Scenario] = None) -> Scenario:
+    """Load a Scenario from a YAML file (keys not given keep ``defaults``' values, or the dataclass
+    defaults); unknown keys and wrong types raise ConfigError."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -170,16 +246,28 @@ def load_scenario(path) -> Scenario:
         raise ConfigError("scenario file", str(path), "an existing, readable YAML file") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError("scenario file", str(path), f"a readable YAML file ({err})") from None
-    return load_scenario_text(text, source=str(path))
+    return load_scenario_text(text, source=str(path), defaults=defaults)
 
 
-def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
+def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[Scenario] = None) -> Scenario:
     from pydrake.common.yaml import yaml_load_typed
 
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=text)
+        if defaults is None:
+            scenario = yaml_load_typed(schema=Scenario, data=text)
+        else:
+            import copy
+
+            scenario = yaml_load_typed(data=text, defaults=copy.deepcopy(defaults))
     except Exception as err:  # yaml_load_typed raises RuntimeError / TypeError / ValueError naming the key
         msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ScenarioFileError(source, msg) from None
     check_finite(scenario)
     return scenario
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The scenario as YAML (every key, defaults included): ``load_scenario_text`` gives it back."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario)
