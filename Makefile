@@ -1,14 +1,18 @@
 # Two commands do everything on a fresh machine (see README "Quick start"):
 #   make reproduce   create .venv, install, reproduce the paper into results/
 #   make test        create .venv, install with the test extras, run the whole suite
-PYTHON ?= python3.11
+# Python >= 3.12 is found by .ci/find-python (PATH, then pyenv); or say: make PYTHON=/path/to/python3.12
+PYTHON ?= $(shell .ci/find-python)
 VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: reproduce test bench clean-venv
+.PHONY: reproduce test test-fast lint bench clean-venv
 
 $(BIN)/.installed: pyproject.toml
+	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
+	@if [ -x $(BIN)/python ] && ! $(BIN)/python -c 'import sys; sys.exit(sys.version_info < (3, 12))'; then \
+		echo "$(VENV) has a Python older than 3.12: making it anew with $(PYTHON)"; rm -rf $(VENV); fi
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
@@ -18,7 +22,14 @@ reproduce: $(BIN)/.installed
 	$(BIN)/kdhd-drake reproduce --out $(OUT)
 
 test: $(BIN)/.installed
+	$(BIN)/ruff check kdhd_drake tests examples benchmarks
 	$(BIN)/python -m pytest
+
+test-fast: $(BIN)/.installed
+	$(BIN)/python -m pytest -m "not slow"
+
+lint: $(BIN)/.installed
+	$(BIN)/ruff check kdhd_drake tests examples benchmarks
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/run_benchmarks.py

@@ -6,11 +6,11 @@
 import argparse
 from pathlib import Path
 
-from kdhd_drake import cases
-from kdhd_drake.metrics import table3_metrics
-from kdhd_drake.paper import TABLE3
-from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
-from kdhd_drake.simulation import simulate
+from kdhd_drake.app.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.core.metrics import table3_metrics
+from kdhd_drake.core.paper import TABLE3
+from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.run import simulate
 
 
 def main(argv=None):

@@ -6,10 +6,10 @@
 import argparse
 from pathlib import Path
 
-from kdhd_drake import cases
-from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
-from kdhd_drake.runner import steady_state_summary
-from kdhd_drake.simulation import simulate
+from kdhd_drake.app.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.app.runner import steady_state_summary
+from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.run import simulate
 
 
 def main(argv=None):

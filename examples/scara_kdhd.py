@@ -12,34 +12,17 @@ from pathlib import Path
 
 import numpy as np
 
-from kdhd_drake.metrics import integral_absolute_error, max_abs, total_effort
-from kdhd_drake.plotting import plot_actuation_forces, plot_external_coordinates
-from kdhd_drake.scenario import (ControllerConfig, Scenario, SerialRobotConfig, TrajectoryConfig,
-                                 WrenchConfig)
-from kdhd_drake.plant import PlantConfig
-from kdhd_drake.simulation import simulate
-
-UP, DOWN = 0.10, 0.0  # tool heights [m]
-A = [0.45, 0.25]  # approach point (x, y) [m]
-B = [0.35, 0.40]  # depart point (x, y) [m]
-TURN = np.pi / 4  # tool rotation between A and B [rad]
+from kdhd_drake.app.plotting import plot_actuation_forces, plot_external_coordinates
+from kdhd_drake.core.metrics import integral_absolute_error, max_abs, total_effort
+from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.run import simulate
+from kdhd_drake.scenario.schema import with_changes
 
 
-def scenario(law="KDHD", duration=5.0) -> Scenario:
-    times = [0.0, 0.5, 1.5, 2.0, 3.0, 3.5, 5.0]
-    pts = [[*A, UP, 0.0], [*A, DOWN, 0.0], [*A, DOWN, 0.0], [*B, DOWN, TURN], [*B, DOWN, TURN],
-           [*B, UP, TURN], [*B, UP, TURN]]
-    return Scenario(
-        name=f"scara_{law}",
-        robot="serial",
-        serial=SerialRobotConfig(model="scara.sdf", end_effector_frame="tool_frame", coordinates="schoenflies",
-                                 q_guess=[0.3, 1.2, 0.0, 0.0]),
-        plant=PlantConfig(time_step=0.001, gravity=True),
-        controller=ControllerConfig(law=law, k_P=[3e3, 1e3, 2e3, 20.0], principal_rotation_z_deg=30.0,
-                                    comparison="II", mass_P=[8.0, 8.0, 2.5, 0.01]),
-        trajectory=TrajectoryConfig(kind="piecewise_linear", start_W=pts[0], times=times, positions_W=pts),
-        wrench=WrenchConfig(force_W=[0.0, 0.0, -10.0], torque_W=[0.0, 0.0, 0.2], t_start=1.0),
-        duration=duration)
+def scenario(law="KDHD", duration=5.0):
+    """The shipped scenarios/scara_approach.yaml with another law or duration."""
+    return with_changes(shipped_scenario("scara_approach"), {"controller.law": law, "duration": duration,
+                                                             "name": f"scara_{law}"})
 
 
 def main(argv=None):

@@ -23,7 +23,7 @@ from ..core.paper import TABLE3
 from ..core.table3 import differences, group_summary
 from ..scenario import cases
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
-from .readings import AS_WRITTEN, BEST, SENSITIVITY
+from .readings import AS_WRITTEN, SENSITIVITY
 
 MARKER = ".kdhd-reproduce"
 LAWS_A = ("KD", "KDHD")

@@ -46,7 +46,7 @@ class WrenchSource(LeafSystem):
         self.DeclareStateOutputPort("wrench_W", self._vector)
         self._times = times
         first = max([i for i, t in enumerate(times) if t <= 0.0], default=None)
-        self.DeclareInitializationUnrestrictedUpdateEvent(lambda c, s: self._switch(s, first))
+        self.DeclareInitializationUnrestrictedUpdateEvent(lambda c, s: self._switch(s, self._value(first)))
         for i, t in enumerate(times):
             if t > 0.0:
                 if plant_step > 0:
@@ -54,15 +54,34 @@ class WrenchSource(LeafSystem):
                     t_event = n * plant_step - switch_lead
                 else:
                     t_event = t
-                self.DeclarePeriodicUnrestrictedUpdateEvent(_ONCE, t_event, lambda c, s, i=i: self._switch(s, i))
+                self.DeclarePeriodicUnrestrictedUpdateEvent(
+                    _ONCE, t_event, lambda c, s, i=i: self._switch(s, self._values[i]))
+
+    @classmethod
+    def sampled(cls, plant, body, wrench_fn, period: float, p_BoBq_B=(0.0, 0.0, 0.0), plant_step: float = 0.0,
+                switch_lead: float = 0.0) -> "WrenchSource":
+        """A wrench ``wrench_fn(t) -> (F_W, torque_W)`` sampled every ``period`` [s] (a multiple of
+        the plant step) and held: one Python call per period, e.g. a sinusoidal push at the
+        controller's Ts. The value of t_j = j period acts from t_j on."""
+        self = cls(plant, body, [0.0], [wrench_fn(0.0)], p_BoBq_B, plant_step, switch_lead)
+        self._fn, self._period = wrench_fn, float(period)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, period - switch_lead, self._sample_fn)
+        return self
+
+    def _sample_fn(self, context, state):
+        t = round((context.get_time() + 0.5 * self._period) / self._period) * self._period  # the t_j ahead
+        F, T = self._fn(t)
+        return self._switch(state, np.concatenate([np.asarray(F, dtype=float), np.asarray(T, dtype=float)]))
 
     def wrench(self, t: float) -> np.ndarray:
         """The (F_W, torque_W) 6-vector in force at time t (before any plant-step rounding)."""
         i = max([i for i, ti in enumerate(self._times) if ti <= t], default=None)
-        return np.zeros(6) if i is None else self._values[i].copy()
+        return self._value(i).copy()
 
-    def _switch(self, state, i):
-        w = np.zeros(6) if i is None else self._values[i]
+    def _value(self, i) -> np.ndarray:
+        return np.zeros(6) if i is None else self._values[i]
+
+    def _switch(self, state, w):
         f = ExternallyAppliedSpatialForce()
         f.body_index = self._body_index
         f.p_BoBq_B = self._p

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.special import gamma
 
-from kdhd_drake.errors import ConfigError
-from kdhd_drake.fractional import GLDifferentiator, gl_derivative_of_constant, gl_weight_sum, gl_weights
+from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.core.fractional import GLDifferentiator, gl_derivative_of_constant, gl_weight_sum, gl_weights
 
 
 @pytest.mark.parametrize("alpha", [0.25, 0.5, 0.7, 1.5])

@@ -8,25 +8,26 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from kdhd_drake.kinematics import DEFAULT_GEOMETRY as G, gravity_effort, inverse_kinematics
-from kdhd_drake.model import SDF_PATHS, sdf_text
-from kdhd_drake.plant import PlantConfig, PlatformObserver, add_3puu, set_platform_position
+from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as G
+from kdhd_drake.core.puu3_kinematics import gravity_effort, inverse_kinematics
+from kdhd_drake.robots.base import PlantConfig
+from kdhd_drake.robots.puu3 import add_3puu, add_closure_observer, set_platform_position
+from kdhd_drake.robots.puu3_model import SDF_NAMES, sdf_path, sdf_text
 
 POSES = [np.array(p) for p in ([0.0, 0.0, -0.35], [0.1, 0.1, -0.25], [-0.12, 0.05, -0.5], [0.05, -0.15, -0.3])]
 
 
-@pytest.mark.parametrize("leg", list(SDF_PATHS))
+@pytest.mark.parametrize("leg", list(SDF_NAMES))
 def test_model_file_is_what_the_generator_writes(leg):
-    assert SDF_PATHS[leg].read_text() == sdf_text(leg_inertia=leg), "run `kdhd-drake write-model`"
+    assert sdf_path(leg).read_text() == sdf_text(leg_inertia=leg), "run `kdhd-drake write-model`"
 
 
 def _robot(config=PlantConfig(), source=None):
     builder = DiagramBuilder()
-    robot = add_3puu(builder, config)
+    robot = add_3puu(builder, None, config)
     src = builder.AddSystem(source if source is not None else ConstantVectorSource(np.zeros(3)))
     builder.Connect(src.get_output_port(), robot.actuation_input_port)
-    obs = builder.AddSystem(PlatformObserver(robot))
-    builder.Connect(robot.plant.get_state_output_port(), obs.get_input_port(0))
+    obs = add_closure_observer(builder, robot)
     diagram = builder.Build()
     return robot, obs, diagram
 

@@ -5,12 +5,14 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from kdhd_drake import cases
-from kdhd_drake.control import ImpedanceControlLaw, Puu3Kinematics
-from kdhd_drake.errors import ConfigError
-from kdhd_drake.plant import set_platform_position
-from kdhd_drake.simulation import build_diagram, gains_of, simulate
-from kdhd_drake.systems import ImpedanceController
+from kdhd_drake.core.control import ImpedanceControlLaw, Puu3Kinematics
+from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.robots.puu3 import set_platform_position
+from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.diagram import build_diagram
+from kdhd_drake.scenario.resolve import controller_gains as gains_of
+from kdhd_drake.scenario.run import simulate
+from kdhd_drake.systems.impedance_controller import ImpedanceController
 
 
 @pytest.mark.parametrize("law", ["KD", "KDHD", "KDHDc"])
@@ -37,7 +39,7 @@ def _first_motion_time(delay):
     plant_ctx = h.robot.plant.GetMyMutableContextFromRoot(ctx)
     set_platform_position(h.robot, plant_ctx, np.array(s.trajectory.start_W) + [0.0, 0.0, -0.01])
     sim.Initialize()
-    dt = s.plant.time_step
+    dt = s.plant_config.time_step
     for step in range(1, 40):
         sim.AdvanceTo(step * dt)
         if np.max(np.abs(h.robot.plant.GetVelocities(plant_ctx))) > 1e-6:  # not round-off

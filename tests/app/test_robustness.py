@@ -6,14 +6,14 @@ import sys
 
 import numpy as np
 import pytest
-
-from kdhd_drake import cases
-from kdhd_drake.cli import main
-from kdhd_drake.errors import ConfigError, SimulationHealthError, WorkspaceError
-from kdhd_drake.scenario import load_scenario, load_scenario_text
-from kdhd_drake.simulation import simulate, validate
-
 from conftest import SCENARIOS
+
+from kdhd_drake.app.cli import main
+from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
+from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.resolve import resolve as validate
+from kdhd_drake.scenario.run import simulate
+from kdhd_drake.scenario.schema import load_scenario, load_scenario_text
 
 BASE = (SCENARIOS / "case_b.yaml").read_text()
 
@@ -36,9 +36,9 @@ BAD = [
     ("controller: {law: KDHD, comparison: I, Ts: -0.005}", ConfigError, "controller.Ts = -0.005"),
     ("controller: {law: KDHD, comparison: VII}", ConfigError, "controller.comparison = 'VII'"),
     ("controller: {law: PID, comparison: I}", ConfigError, "controller.law = 'PID'"),
-    ("plant: {time_step: 0.003}", ConfigError, "plant.time_step = 0.003: expected a step that divides"),
-    ("plant: {time_step: 0.01}", ConfigError, "plant.time_step = 0.01: expected a step no larger"),
-    ("plant: {time_step: 0.0}", ConfigError, "plant.time_step = 0.0"),
+    ("plant_config: {time_step: 0.003}", ConfigError, "plant_config.time_step = 0.003: expected a step that divides"),
+    ("plant_config: {time_step: 0.01}", ConfigError, "plant_config.time_step = 0.01: expected a step no larger"),
+    ("plant_config: {time_step: 0.0}", ConfigError, "plant_config.time_step = 0.0"),
     ("plant: {leg_inertia: hollow_tube}", ConfigError, "plant.leg_inertia = 'hollow_tube'"),
     ("trajectory: {kind: constant, start_W: [0.5, 0.0, -0.35]}", WorkspaceError, "t = 0 s"),
     ("trajectory: {kind: trapezoid, start_W: [0.0, 0.0, -0.35], displacement_W: [0.3, 0.0, 0.0], t_ramp: 1.0}",
@@ -65,7 +65,7 @@ def test_bad_input_names_the_parameter_value_and_expectation(extra, error, text)
     ("wrench: {force_W: [100.0, .inf, 0.0]}", "wrench.force_W[1] = inf"),
     ("controller: {lw: KD}", "['lw'] were unknown"),
     ("controller: {n: 1.5}", "'n'"),
-    ("plant: {time_step: fast}", "fast"),
+    ("plant_config: {time_step: fast}", "fast"),
 ])
 def test_bad_yaml_names_the_key(extra, text):
     with pytest.raises(ConfigError) as info:
@@ -84,18 +84,18 @@ def test_missing_file_and_unwritable_folder(tmp_path):
 
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(BASE + "\nplant: {time_step: 0.003}\n")
-    out = subprocess.run([sys.executable, "-m", "kdhd_drake.cli", "run", str(bad), "--out", str(tmp_path / "o")],
+    bad.write_text(BASE + "\nplant_config: {time_step: 0.003}\n")
+    out = subprocess.run([sys.executable, "-m", "kdhd_drake.app.cli", "run", str(bad), "--out", str(tmp_path / "o")],
                          capture_output=True, text=True)
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and "plant.time_step = 0.003" in lines[0] and "Traceback" not in out.stderr
+    assert len(lines) == 1 and "plant_config.time_step = 0.003" in lines[0] and "Traceback" not in out.stderr
     assert not (tmp_path / "o" / "signals.csv").exists()
 
 
 def test_unhealthy_simulation_stops_with_what_when_how_much():
     # A huge stiffness with a 5 ms plant step: the discrete loop goes unstable within a few samples.
-    s = cases.with_changes(cases.case_a("I", "KD", 0.5, k=1e6), plant__time_step=0.005, duration=2.0)
+    s = cases.with_changes(cases.case_a("I", "KD", 0.5, k=1e6), plant_config__time_step=0.005, duration=2.0)
     with pytest.raises(SimulationHealthError) as info:
         simulate(s)
     msg = str(info.value)
@@ -105,8 +105,8 @@ def test_unhealthy_simulation_stops_with_what_when_how_much():
 def test_cli_unhealthy_is_exit_3(tmp_path):
     bad = tmp_path / "stiff.yaml"
     bad.write_text(BASE.replace("k_P: [2.0e4, 2.0e4, 1.0e3]", "k_P: [1.0e6, 1.0e6, 1.0e6]")
-                   + "\nplant: {time_step: 0.005}\n")
-    out = subprocess.run([sys.executable, "-m", "kdhd_drake.cli", "run", str(bad), "--out", str(tmp_path / "o")],
+                   + "\nplant_config: {time_step: 0.005}\n")
+    out = subprocess.run([sys.executable, "-m", "kdhd_drake.app.cli", "run", str(bad), "--out", str(tmp_path / "o")],
                          capture_output=True, text=True)
     assert out.returncode == 3, out.stderr
     assert "simulation stopped" in out.stderr and "Traceback" not in out.stderr
@@ -114,7 +114,7 @@ def test_cli_unhealthy_is_exit_3(tmp_path):
 
 
 def test_interrupted_reproduce_leaves_the_old_results(tmp_path, monkeypatch):
-    import kdhd_drake.reproduce as R
+    import kdhd_drake.app.reproduce as R
 
     out = tmp_path / "results"
     out.mkdir()
@@ -139,8 +139,8 @@ def _digest(sig):
 
 DIGEST_SCRIPT = """
 import hashlib, numpy as np
-from kdhd_drake import cases
-from kdhd_drake.simulation import simulate
+from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.run import simulate
 sig = simulate(cases.with_changes(cases.case_b("KDHD"), duration=0.5))
 print(hashlib.sha256(np.ascontiguousarray(sig.columns()[1]).tobytes()).hexdigest())
 """

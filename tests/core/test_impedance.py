@@ -5,11 +5,20 @@ import math
 import numpy as np
 import pytest
 
-from kdhd_drake.errors import ConfigError
-from kdhd_drake.fractional import GLDifferentiator, gl_weight_sum
-from kdhd_drake.impedance import (TABLE2, check_rotation, check_spd, damping_from_zeta, half_damping_from_psi,
-                                  impedance_wrench, make_gains, parallel_joint_effort, principal_to_world,
-                                  serial_joint_effort)
+from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.core.fractional import GLDifferentiator, gl_weight_sum
+from kdhd_drake.core.impedance import (
+    TABLE2,
+    check_rotation,
+    check_spd,
+    damping_from_zeta,
+    half_damping_from_psi,
+    impedance_wrench,
+    make_gains,
+    parallel_joint_effort,
+    principal_to_world,
+    serial_joint_effort,
+)
 
 C45 = math.sqrt(2) / 2
 R45 = [[C45, C45, 0], [-C45, C45, 0], [0, 0, 1]]  # eq. 25

@@ -9,13 +9,12 @@ import math
 
 import numpy as np
 import pytest
-
-from kdhd_drake.fractional import gl_weight_sum
-from kdhd_drake.impedance import half_damping_from_psi, principal_to_world
-from kdhd_drake.scenario import load_scenario
-from kdhd_drake.simulation import simulate
-
 from conftest import SCENARIOS
+
+from kdhd_drake.core.fractional import gl_weight_sum
+from kdhd_drake.core.impedance import half_damping_from_psi, principal_to_world
+from kdhd_drake.scenario.run import simulate
+from kdhd_drake.scenario.schema import load_scenario
 
 
 def _expected(law, k_P, R_WP, F, n=10, Ts=0.005, m=5.0, psi=1.4266):

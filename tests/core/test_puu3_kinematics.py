@@ -4,9 +4,17 @@
 import numpy as np
 import pytest
 
-from kdhd_drake.errors import WorkspaceError
-from kdhd_drake.kinematics import (DEFAULT_GEOMETRY as G, check_pose, forward_kinematics, gravity_effort,
-                                   inverse_kinematics, jacobian, jacobian_at, leg_directions)
+from kdhd_drake.core.errors import WorkspaceError
+from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as G
+from kdhd_drake.core.puu3_kinematics import (
+    check_pose,
+    forward_kinematics,
+    gravity_effort,
+    inverse_kinematics,
+    jacobian,
+    jacobian_at,
+    leg_directions,
+)
 
 GRID = [np.array([x, y, z]) for x in np.linspace(-0.15, 0.15, 7) for y in np.linspace(-0.15, 0.15, 7)
         for z in (-0.6, -0.35, 0.0, 0.4)]

@@ -7,9 +7,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from kdhd_drake.metrics import TABLE3_COLUMNS
-from kdhd_drake.paper import METRIC_GROUPS, TABLE3
-from kdhd_drake.reproduce import reproduce
+from kdhd_drake.app.reproduce import reproduce
+from kdhd_drake.core.metrics import TABLE3_COLUMNS
+from kdhd_drake.core.paper import METRIC_GROUPS, TABLE3
+
+pytestmark = pytest.mark.slow  # the whole reproduce: about 30 s
 
 HEADER = ["comparison", "law", "t_ramp_s", *TABLE3_COLUMNS]
 
@@ -52,6 +54,8 @@ def test_every_output_is_written(results):
     for png in results.glob("*.png"):
         assert f"]({png.name})" in report, f"{png.name} not embedded in report.md"
     assert not list(results.parent.glob(".results.partial-*"))
+    # Every run's scenario, as it ran (62 unique runs).
+    assert len(list((results / "scenarios").glob("*.yaml"))) == 62
 
 
 def test_paper_as_written_is_within_the_targets(results):
@@ -79,7 +83,7 @@ def test_a_second_run_replaces_the_first_and_a_foreign_folder_is_refused(results
     foreign = tmp_path / "mine"
     foreign.mkdir()
     (foreign / "notes.txt").write_text("keep me")
-    from kdhd_drake.errors import ConfigError
+    from kdhd_drake.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="--out"):
         reproduce(foreign, progress=False)

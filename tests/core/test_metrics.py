@@ -5,9 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from kdhd_drake.metrics import integral_absolute_error, max_abs, max_positive, settling_time, table3_metrics, total_effort
-from kdhd_drake.paper import CLAIMS, TABLE3
-from kdhd_drake.reproduce import kdhd_vs_kd
+from kdhd_drake.core.metrics import (
+    integral_absolute_error,
+    max_abs,
+    max_positive,
+    settling_time,
+    table3_metrics,
+    total_effort,
+)
+from kdhd_drake.core.paper import CLAIMS, TABLE3
+from kdhd_drake.core.table3 import kdhd_vs_kd
 
 
 def test_total_effort_of_held_constant_and_ramp():

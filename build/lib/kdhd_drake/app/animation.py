@@ -1,0 +1,57 @@
+"""A Meshcat recording of case A, KD and KDHD side by side, saved as a self-contained HTML page.
+
+The recording replays the logged plant states of runs already simulated (no new simulation):
+each robot gets its own plant and SceneGraph, and each frame sets the plant positions and
+publishes the visualizers while they record.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import DiagramBuilder
+
+from .outputs import atomic_write_text
+from ..robots.puu3 import add_3puu
+
+SPACING_M = 1.0  # the robots' bases are this far apart along x (left to right in the default view)
+FRAME_RATE_HZ = 50.0
+BASE_HEIGHT_M = 0.9  # the base plane is drawn this high, so the hanging robot clears the grid
+
+
+def record_runs(path, runs: dict, frame_rate=FRAME_RATE_HZ) -> str:
+    """Write an offline-playable HTML recording of ``runs`` ({label: Signals}) to ``path``."""
+    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))  # local only; the HTML is what we keep
+    builder = DiagramBuilder()
+    robots, visualizers = {}, []
+    for label, sig in runs.items():
+        robot = add_3puu(builder, sig.scenario.plant_config, sig.scenario.plant, prefix=f"{label}_")
+        robots[label] = robot
+        visualizers.append(MeshcatVisualizer.AddToBuilder(
+            builder, robot.scene_graph, meshcat, MeshcatVisualizerParams(prefix=label)))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    for v in visualizers:
+        v.StartRecording(False)  # record frames only, do not also send them live
+    first = next(iter(runs.values()))
+    stride = max(1, int(round(1.0 / (frame_rate * (first.t[1] - first.t[0])))))
+    for k in range(0, len(first.t), stride):
+        context.SetTime(first.t[k])
+        for label, sig in runs.items():
+            plant = robots[label].plant
+            plant.SetPositions(plant.GetMyMutableContextFromRoot(context), sig.plant_state[k, :plant.num_positions()])
+        for v in visualizers:
+            v.ForcedPublish(v.GetMyContextFromRoot(context))
+    for v in visualizers:
+        v.StopRecording()
+        v.PublishRecording()
+    # Side by side, the bases lifted above Meshcat's ground grid (set after the visualizers'
+    # initialization, which clears their paths).
+    for k, label in enumerate(runs):
+        meshcat.SetTransform(f"/drake/{label}",
+                             RigidTransform([(k - (len(runs) - 1) / 2) * SPACING_M, 0.0, BASE_HEIGHT_M]))
+    atomic_write_text(path, meshcat.StaticHtml())
+    return Path(path).name

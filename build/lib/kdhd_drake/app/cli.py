@@ -1,0 +1,78 @@
+"""Command line: ``kdhd-drake run``, ``kdhd-drake reproduce``, ``kdhd-drake write-model``.
+
+Bad input gives one line on stderr naming the argument or parameter, and exit code 2.
+An unhealthy simulation gives one line and exit code 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..core.errors import ConfigError, SimulationHealthError, WorkspaceError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no usage dump
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _positive_int(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="kdhd-drake", description="Fractional-order (KDHD) impedance control of the 3-PUU robot on Drake.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    r = sub.add_parser("run", help="run one scenario YAML and write signals.csv, metrics.json and a plot")
+    r.add_argument("scenario", help="scenario YAML file (see scenarios/)")
+    r.add_argument("--out", required=True, help="output folder")
+    rp = sub.add_parser("reproduce", help="reproduce the paper's case studies into a folder")
+    rp.add_argument("--out", default="results", help="output folder (default: results)")
+    rp.add_argument("--jobs", type=_positive_int, default=None, help="parallel runs (default: all cores)")
+    rp.add_argument("--no-animation", action="store_true", help="skip the Meshcat recording case_a.html")
+    wm = sub.add_parser("write-model", help="write models/*.sdf from the geometry constants")
+    wm.add_argument("--out", default=None, help="folder (default: the package's models/)")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            from .runner import run_scenario_file
+
+            out = run_scenario_file(args.scenario, args.out)
+            print(f"wrote {out}")
+        elif args.command == "reproduce":
+            from .reproduce import reproduce
+
+            reproduce(args.out, jobs=args.jobs, animation=not args.no_animation)
+        elif args.command == "write-model":
+            from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
+
+            for leg, name in SDF_NAMES.items():
+                target = Path(args.out) / name if args.out else sdf_path(leg)
+                print(write_sdf(target, leg_inertia=leg))
+    except (ConfigError, WorkspaceError) as err:
+        print(f"kdhd-drake: error: {err}", file=sys.stderr)
+        return 2
+    except SimulationHealthError as err:
+        print(f"kdhd-drake: simulation stopped: {err}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("kdhd-drake: interrupted; no partial results were left", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,208 @@
+"""``kdhd-drake reproduce``: the paper's case studies A, B, C, its Table 3 and Figures 1, 4–11.
+
+Everything is written to a staging folder next to ``out`` and swapped in only when complete, so
+a failed or interrupted run leaves no half-written results and never mixes two runs in one folder.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import ConfigError
+from ..core.metrics import TABLE3_COLUMNS, table3_metrics
+from ..core.paper import TABLE3
+from ..core.table3 import differences, group_summary
+from ..scenario import cases
+from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
+from .readings import AS_WRITTEN, BEST, SENSITIVITY
+
+MARKER = ".kdhd-reproduce"
+LAWS_A = ("KD", "KDHD")
+LAWS_BC = ("KD", "KDHD", "KDHDc")
+
+
+def _run_key(s):
+    """Identical scenarios share one run: the key is the whole scenario, field by field."""
+    return repr(s)
+
+
+def _simulate(scenario):
+    from ..scenario.run import simulate
+
+    return simulate(scenario)
+
+
+class Progress:
+    """One line per finished run: count, elapsed, estimated remaining."""
+
+    def __init__(self, total, stream=sys.stderr):
+        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
+
+    def tick(self, label):
+        self.done += 1
+        el = time.perf_counter() - self.t0
+        left = el / self.done * (self.total - self.done)
+        self.stream.write(f"[{self.done:3d}/{self.total}] {el:6.1f} s elapsed, ~{left:5.1f} s left  {label}\n")
+        self.stream.flush()
+
+
+def _mp_context():
+    """fork where available: no worker re-imports Drake, and nothing here has started a thread yet."""
+    import multiprocessing
+
+    return get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
+
+
+def run_all(scenarios, jobs=None, progress=True):
+    """Simulate the unique scenarios in parallel; return {run key: Signals}."""
+    unique = {}
+    for s in scenarios:
+        unique.setdefault(_run_key(s), s)
+    jobs = jobs or os.cpu_count() or 1
+    bar = Progress(len(unique)) if progress else None
+    results = {}
+    # Longest runs first keeps both cores busy to the end.
+    order = sorted(unique.items(), key=lambda kv: -kv[1].end_time)
+    if jobs == 1:
+        for key, s in order:
+            results[key] = _simulate(s)
+            bar and bar.tick(s.name)
+        return results
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context()) as pool:
+        futures = {pool.submit(_simulate, s): (key, s) for key, s in order}
+        from concurrent.futures import as_completed
+
+        for fut in as_completed(futures):
+            key, s = futures[fut]
+            results[key] = fut.result()
+            bar and bar.tick(s.name)
+    return results
+
+
+def write_run_scenarios(folder: Path, results) -> None:
+    """Every run's scenario as it ran (``kdhd-drake run`` runs it again), one YAML file per run,
+    named after the scenario and a hash of the whole of it."""
+    import hashlib
+
+    from ..scenario.schema import dump_scenario
+
+    folder.mkdir()
+    for key, sig in sorted(results.items()):
+        text = dump_scenario(sig.scenario)
+        digest = hashlib.sha256(text.encode()).hexdigest()[:10]
+        atomic_write_text(folder / f"{sig.scenario.name}-{digest}.yaml", text)
+
+
+def table3_rows(reading, results):
+    rows = []
+    for (comp, law, t_ramp) in TABLE3:
+        s = reading.scenario(comp, law, t_ramp)
+        sig = results[_run_key(s)]
+        m = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], t_ramp, s.trajectory.t_stop,
+                           tau1_reading=reading.tau1_kdhd if law == "KDHD" else "max_abs")
+        rows.append({"comparison": comp, "law": law, "t_ramp_s": t_ramp, **m})
+    return rows
+
+
+def _steady_rows(results, steady_specs):
+    from .runner import steady_state_displacement
+
+    rows = []
+    for case, label, s in steady_specs:
+        disp, expected = steady_state_displacement(results[_run_key(s)])
+        for j, axis in enumerate("xyz"):
+            rows.append([case, s.controller.law, *s.wrench.force_W, axis, disp[j] * 1e3, expected[j] * 1e3])
+    return rows
+
+
+def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
+    """Run everything and write it to ``out``; return the folder."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
+        raise ConfigError("--out", str(out), "a new or empty folder, or one written by an earlier reproduce")
+    parent = ensure_writable_dir(out.parent if str(out.parent) else Path("."))
+    stage = Path(parent) / f".{out.name}.partial-{os.getpid()}"
+    if stage.exists():
+        shutil.rmtree(stage)
+    stage.mkdir()
+    t0 = time.perf_counter()
+    try:
+        summary = _reproduce_into(stage, jobs, animation, progress)
+        summary["wall_time_s"] = time.perf_counter() - t0
+        write_json(stage / "run.json", summary)
+        atomic_write_text(stage / MARKER, "written by kdhd-drake reproduce\n")
+        if out.exists():
+            old = Path(parent) / f".{out.name}.old-{os.getpid()}"
+            out.rename(old)
+            stage.rename(out)
+            shutil.rmtree(old)
+        else:
+            stage.rename(out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    if progress:
+        print(f"kdhd-drake reproduce: wrote {out}/ in {time.perf_counter() - t0:.1f} s "
+              f"(report: {out / 'report.md'})", file=sys.stderr)
+    return out
+
+
+def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
+    from . import figures
+
+    case_a_runs = [r.scenario(c, law, tr) for r in SENSITIVITY for (c, law, tr) in TABLE3]
+    k1e4 = [cases.case_a("I", law, 0.5, 1e4) for law in LAWS_A]
+    steady = [("B", "B", cases.case_b(law)) for law in LAWS_BC]
+    steady += [("C", f, cases.case_c(law, f)) for f in cases.CASE_C_FORCES for law in LAWS_BC]
+    results = run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress)
+    write_run_scenarios(stage / "scenarios", results)
+
+    tables = {r.key: table3_rows(r, results) for r in SENSITIVITY}
+    header = ["comparison", "law", "t_ramp_s", *TABLE3_COLUMNS]
+    for name, key in (("table3.csv", "as_written"), ("table3_best.csv", "best")):
+        write_csv(stage / name, header, [[r[c] for c in header] for r in tables[key]])
+    steady_rows = _steady_rows(results, steady)
+    write_csv(stage / "steady_state.csv",
+              ["case", "law", "force_x_N", "force_y_N", "force_z_N", "axis", "displacement_mm", "expected_mm"],
+              steady_rows)
+
+    # Figures.
+    get = lambda s: results[_run_key(s)]
+    figs = {}
+    figs["fig01"] = figures.figure1(stage)
+    a_kd, a_hd = (get(AS_WRITTEN.scenario("I", law, 0.5)) for law in LAWS_A)
+    figs.update(figures.case_a_figures(stage, [a_kd, a_hd], [get(s) for s in k1e4]))
+    figs.update(figures.case_b_figures(stage, [get(s) for _, _, s in steady[:3]]))
+    figs.update(figures.case_c_figures(stage, {f: [get(s) for c, ff, s in steady if ff == f]
+                                               for f in cases.CASE_C_FORCES}))
+    figs["table3_diff"] = figures.table3_difference_map(
+        stage, {"paper as written": differences(tables["as_written"]),
+                "best-supported reading": differences(tables["best"])})
+    if animation:
+        from .animation import record_runs
+
+        figs["animation"] = record_runs(stage / "case_a.html", {"KD": a_kd, "KDHD": a_hd})
+
+    from .report import write_report
+
+    write_report(stage, tables, steady_rows, figs, SENSITIVITY)
+    diff_w, diff_b = differences(tables["as_written"]), differences(tables["best"])
+    return {
+        "runs": len(results),
+        "as_written_mean_abs_diff_pct": group_summary(diff_w),
+        "as_written_worst_cell_pct": float(np.max(np.abs(diff_w))),
+        "best_mean_abs_diff_pct": group_summary(diff_b),
+        "best_worst_cell_pct": float(np.max(np.abs(diff_b))),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
+    }

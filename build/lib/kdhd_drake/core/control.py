@@ -1,0 +1,142 @@
+"""One sample of the impedance controller, as a pure function of its explicit state (no Drake).
+
+The kinematics come from an interface (:class:`RobotKinematics`), so the same law serves a
+parallel robot (q_dot = J_p x_dot, tau = J_p^-T f, eqs. 6, 10, 24) and a serial one
+(x_dot = J_s q_dot, tau = J_s^T f, eqs. 13, 14).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+from .fractional import GLDifferentiator, HISTORY_STARTS, backward_difference
+from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
+from .puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
+
+DERIVATIVES = ("backward_difference", "measured_velocity")
+
+
+class RobotKinematics(ABC):
+    """What the controller needs to know of a robot (the robot-kinematics interface).
+
+    Attributes: ``kind`` is ``"parallel"`` (``jacobian`` returns J_p, q_dot = J_p x_dot, eq. 7) or
+    ``"serial"`` (``jacobian`` returns J_s, x_dot = J_s q_dot, eq. 12); ``num_q`` and ``num_x`` are
+    the sizes of the joint coordinates q and the external coordinates x.
+
+    Subclasses implement :meth:`forward` and :meth:`jacobian`; :meth:`gravity_effort` and
+    :meth:`error` have defaults (no gravity; e = x_d - x).
+    """
+
+    kind = "parallel"
+    num_q = 3
+    num_x = 3
+
+    @abstractmethod
+    def forward(self, q) -> np.ndarray:
+        """x(q): the external coordinates (W frame) of joint positions q."""
+
+    @abstractmethod
+    def jacobian(self, q, x) -> np.ndarray:
+        """J_p (parallel) or J_s (serial) at the consistent pair (q, x = forward(q))."""
+
+    def gravity_effort(self, q, x) -> np.ndarray:
+        """tau_g(q): the joint efforts that hold the robot still against gravity."""
+        return np.zeros(self.num_q)
+
+    def error(self, x_d, x) -> np.ndarray:
+        """e = x_d - x (a rotational coordinate may wrap it)."""
+        return x_d - x
+
+    def external_velocity(self, q, x, q_dot, J=None) -> np.ndarray:
+        """x_dot from q_dot: J_p^-1 q_dot (parallel) or J_s q_dot (serial)."""
+        J = self.jacobian(q, x) if J is None else J
+        return np.linalg.solve(J, q_dot) if self.kind == "parallel" else J @ q_dot
+
+    def joint_effort(self, q, x, wrench, J=None) -> np.ndarray:
+        """tau = J_p^-T f + tau_g (eqs. 6, 10, 24) or J_s^T f + tau_g (eqs. 13, 14)."""
+        J = self.jacobian(q, x) if J is None else J
+        tau_g = self.gravity_effort(q, x)
+        if self.kind == "parallel":
+            return parallel_joint_effort(J, wrench, tau_g)
+        return serial_joint_effort(J, wrench, tau_g)
+
+
+class Puu3Kinematics(RobotKinematics):
+    """Closed-form kinematics of the 3-PUU (:mod:`kdhd_drake.core.puu3_kinematics`), x = platform origin, W frame."""
+
+    kind = "parallel"
+    num_q = 3
+    num_x = 3
+
+    def __init__(self, geom: Puu3Geometry = DEFAULT_GEOMETRY, g_W=(0.0, 0.0, 0.0)):
+        self.geom = geom
+        self.g_W = np.asarray(g_W, dtype=float)
+        self._gravity = bool(np.any(self.g_W != 0))
+
+    def forward(self, q):
+        return forward_kinematics(q, self.geom)
+
+    def jacobian(self, q, x):
+        return jacobian_at(q, x, self.geom)
+
+    def gravity_effort(self, q, x):
+        return gravity_effort(x, self.g_W, self.geom) if self._gravity else np.zeros(3)
+
+
+@dataclass(eq=False)
+class ControllerOutput:
+    """What one sample produces (all W frame, SI): effort tau, and the signals behind it."""
+
+    tau: np.ndarray
+    x: np.ndarray
+    e: np.ndarray
+    e_dot: np.ndarray
+    e_frac: np.ndarray
+
+
+class ImpedanceControlLaw:
+    """KD / KDHD / KDHDc at one sample, with the error history as explicit state.
+
+    ``history`` is the ``(n + 1, num_x)`` array of past errors, newest first; it serves both the
+    fractional derivative (eq. 2) and, by default, the first derivative as the backward difference
+    (e_k - e_{k-1})/Ts. With ``derivative="measured_velocity"`` the first derivative is
+    x_d_dot - x_dot, x_dot from the measured joint velocities through the Jacobian.
+    """
+
+    def __init__(self, gains: ImpedanceGains, kinematics: RobotKinematics,
+                 derivative: str = "backward_difference", history_start: str = "first_sample"):
+        if derivative not in DERIVATIVES:
+            raise ConfigError("derivative", derivative, f"one of {DERIVATIVES}")
+        if history_start not in HISTORY_STARTS:
+            raise ConfigError("history_start", history_start, f"one of {HISTORY_STARTS}")
+        self.gains = gains
+        self.kinematics = kinematics
+        self.derivative = derivative
+        self.frac = GLDifferentiator(gains.alpha, gains.n, gains.Ts, kinematics.num_x, history_start)
+
+    @property
+    def history_shape(self) -> tuple[int, int]:
+        return (self.gains.n + 1, self.kinematics.num_x)
+
+    def step(self, history, started: bool, q, x_d, q_dot=None, x_d_dot=None):
+        """Return (new_history, ControllerOutput) for the sample q [joint units], x_d [W frame]."""
+        kin = self.kinematics
+        q = np.asarray(q, dtype=float)
+        x = kin.forward(q)
+        e = kin.error(np.asarray(x_d, dtype=float), x)
+        if not started:
+            history = self.frac.initial_history(e)
+        history, e_frac = self.frac.step(history, e)
+        J = kin.jacobian(q, x)
+        if self.derivative == "backward_difference":
+            e_dot = backward_difference(history, self.gains.Ts)
+        else:
+            x_dot = kin.external_velocity(q, x, np.asarray(q_dot, dtype=float), J)
+            e_dot = np.asarray(x_d_dot, dtype=float) - x_dot
+        wrench = impedance_wrench(self.gains, e, e_dot, e_frac)
+        tau = kin.joint_effort(q, x, wrench, J)
+        return history, ControllerOutput(tau=tau, x=x, e=e, e_dot=e_dot, e_frac=e_frac)

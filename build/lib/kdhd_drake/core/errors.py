@@ -1,0 +1,28 @@
+"""Exceptions raised by kdhd-drake for bad input and unhealthy simulations."""
+
+
+class KdhdError(Exception):
+    """Base class of every error kdhd-drake raises on purpose."""
+
+
+class ConfigError(KdhdError, ValueError):
+    """A parameter has a value the toolkit cannot use.
+
+    The message names the parameter, the value given and what was expected.
+    """
+
+    def __init__(self, parameter: str, value, expected: str):
+        if getattr(value, "ndim", None) == 0:  # a NumPy scalar reads as a plain number
+            value = value.item()
+        self.parameter = parameter
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{parameter} = {value!r}: expected {expected}")
+
+
+class WorkspaceError(KdhdError, ValueError):
+    """A platform position is outside the workspace or too close to a singularity."""
+
+
+class SimulationHealthError(KdhdError, RuntimeError):
+    """A running simulation crossed a health threshold (closure, rotation, NaN)."""

@@ -1,0 +1,218 @@
+"""Impedance laws KD, KDHD and KDHDc (paper Section 3, eqs. 6–14, 17, 21, 22, 24).
+
+Pure NumPy; no Drake. Every vector and matrix here is in the world frame W unless its name says
+otherwise (``_P`` for the principal frame P). Units SI: stiffness N/m, damping N s/m,
+half-derivative damping N s^(1/2)/m (for a rotational coordinate: N m/rad, N m s/rad, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .errors import ConfigError
+from .fractional import check_memory, check_order, check_sample_time, gl_weight_sum
+
+LAWS = ("KD", "KDHD", "KDHDc")
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """One KD/KDHD comparison of Table 2: the PD damping ratio and the PDD^(1/2) pair."""
+
+    zeta_kd: float
+    zeta_kdhd: float
+    psi_kdhd: float
+
+
+# Table 2: nondimensional parameters of the compared PD and PDD^(1/2) tunings.
+TABLE2 = {
+    "I": Tuning(zeta_kd=0.8, zeta_kdhd=0.46, psi_kdhd=0.7990),
+    "II": Tuning(zeta_kd=1.0, zeta_kdhd=0.45, psi_kdhd=1.4266),
+    "III": Tuning(zeta_kd=1.2, zeta_kdhd=0.48, psi_kdhd=2.1510),
+}
+
+
+def check_law(law: str) -> str:
+    if law not in LAWS:
+        raise ConfigError("law", law, f"one of {LAWS}")
+    return law
+
+
+def check_rotation(R, name: str = "R_WP", tol: float = 1e-9) -> np.ndarray:
+    """Return ``R`` as a 3x3 array, or raise if it is not a proper rotation (orthonormal, det +1)."""
+    R = np.asarray(R, dtype=float)
+    if R.ndim != 2 or R.shape[0] != R.shape[1]:
+        raise ConfigError(name, R.tolist(), "a square rotation matrix")
+    if not np.all(np.isfinite(R)):
+        raise ConfigError(name, R.tolist(), "a rotation matrix with finite entries")
+    err = np.max(np.abs(R.T @ R - np.eye(R.shape[0])))
+    if err > tol or np.linalg.det(R) < 0:
+        raise ConfigError(name, R.tolist(),
+                          f"a rotation matrix (R^T R = I to {tol:g}, det = +1); "
+                          f"|R^T R - I| = {err:.3g}, det = {np.linalg.det(R):.6g}")
+    return R
+
+
+def check_spd(M, name: str, allow_zero: bool = False, tol: float = 1e-9) -> np.ndarray:
+    """Return ``M`` as an array, or raise if it is not symmetric positive (semi)definite."""
+    M = np.asarray(M, dtype=float)
+    if M.ndim != 2 or M.shape[0] != M.shape[1] or not np.all(np.isfinite(M)):
+        raise ConfigError(name, M.tolist(), "a finite square matrix")
+    scale = max(1.0, float(np.max(np.abs(M))))
+    if np.max(np.abs(M - M.T)) > tol * scale:
+        raise ConfigError(name, M.tolist(), "a symmetric matrix")
+    eig_min = float(np.min(np.linalg.eigvalsh(M)))
+    if eig_min < 0 or (not allow_zero and eig_min <= 0):
+        kind = "positive semidefinite" if allow_zero else "positive definite"
+        raise ConfigError(name, M.tolist(), f"a {kind} matrix (smallest eigenvalue {eig_min:.6g})")
+    return M
+
+
+def check_positive(value, name: str, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "a real number") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ConfigError(name, value, "a finite number >= 0" if allow_zero else "a finite number > 0")
+    return v
+
+
+def principal_to_world(diag_P, R_WP, name: str = "K") -> np.ndarray:
+    """M_W = (R_W^P)^T diag(M^P) R_W^P  # eqs. 8, 9, 11"""
+    R_WP = check_rotation(R_WP)
+    diag_P = np.asarray(diag_P, dtype=float)
+    if diag_P.shape != (R_WP.shape[0],):
+        raise ConfigError(f"{name}_P", diag_P.tolist(), f"{R_WP.shape[0]} principal values")
+    return R_WP.T @ np.diag(diag_P) @ R_WP
+
+
+def schoenflies_rotation(R_WP_3) -> np.ndarray:
+    """The 4 x 4 block-diagonal rotation of Schoenflies coordinates (x, y, z, yaw): the 3 x 3 block
+    for the translation and 1 for the rotation about z (Section 3: the rotational behaviour is
+    decoupled from the translational one)."""
+    R = np.eye(4)
+    R[:3, :3] = check_rotation(R_WP_3)
+    return R
+
+
+def damping_from_zeta(k, m, zeta):
+    """d = 2 zeta sqrt(k m)  # eqs. 17, 21"""
+    return 2.0 * np.asarray(zeta, dtype=float) * np.sqrt(np.asarray(k, dtype=float) * np.asarray(m, dtype=float))
+
+
+def half_damping_from_psi(k, m, psi):
+    """hd = psi k^(3/4) m^(1/4)  # eq. 22 (with the k^(3/4) lost in print; dimensionally right)"""
+    return np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** 0.75 * np.asarray(m, dtype=float) ** 0.25
+
+
+@dataclass(frozen=True, eq=False)
+class ImpedanceGains:
+    """World-frame gains of one law, with the fractional filter that goes with them.
+
+    ``K``, ``D``, ``HD``: stiffness, first-order and fractional-order damping (W frame).
+    ``alpha``, ``n``, ``Ts``: the fractional filter (order, memory, sample time).
+    """
+
+    law: str
+    K: np.ndarray
+    D: np.ndarray
+    HD: np.ndarray
+    alpha: float = 0.5
+    n: int = 10
+    Ts: float = 0.005
+
+    @cached_property
+    def filter_dc_gain(self) -> float:
+        """W_alpha(n) / Ts^alpha."""
+        return gl_weight_sum(self.alpha, self.n) / self.Ts**self.alpha
+
+    @cached_property
+    def K_effective(self) -> np.ndarray:
+        """The stiffness matrix that multiplies the error in the control law."""
+        if self.law == "KDHDc":
+            return compensated_stiffness(self.K, self.HD, self.alpha, self.n, self.Ts)
+        return self.K
+
+    @property
+    def static_stiffness(self) -> np.ndarray:
+        """Steady-state stiffness seen from outside: K for KD and KDHDc, K + W/Ts^a HD for KDHD."""
+        if self.law == "KDHD":
+            return self.K + self.filter_dc_gain * self.HD
+        return self.K
+
+
+def compensated_stiffness(K, HD, alpha: float = 0.5, n: int = 10, Ts: float = 0.005) -> np.ndarray:
+    """K - W_alpha(n)/Ts^alpha HD  # eq. 24 (generalised from alpha = 1/2 to any order)"""
+    return np.asarray(K) - gl_weight_sum(alpha, n) / Ts**alpha * np.asarray(HD)
+
+
+def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str | None = None,
+               zeta: float | None = None, psi: float | None = None, d_P=None, hd_P=None,
+               alpha: float = 0.5, n: int = 10, Ts: float = 0.005) -> ImpedanceGains:
+    """Gains of ``law`` from principal stiffnesses and either a Table 2 comparison, (zeta, psi) or
+    explicit principal dampings. ``mass`` [kg] is the m of eqs. 17, 21, 22 (the platform mass), or
+    one value per principal axis (kg, or kg m^2 for a rotational coordinate).
+
+    The per-axis damping uses each principal stiffness (Section 5.3: "separately for each axis").
+    """
+    check_law(law)
+    dim = len(k_P)
+    R_WP = np.eye(dim) if R_WP is None else check_rotation(R_WP)
+    if R_WP.shape == (3, 3) and dim == 4:
+        R_WP = schoenflies_rotation(R_WP)
+    k_P = np.array([check_positive(k, f"k_P[{i}]") for i, k in enumerate(k_P)])
+    masses = np.broadcast_to(np.asarray(mass, dtype=float), (dim,))
+    masses = np.array([check_positive(m, "mass" if np.ndim(mass) == 0 else f"mass_P[{i}]")
+                       for i, m in enumerate(masses)])
+    alpha, n, Ts = check_order(alpha), check_memory(n), check_sample_time(Ts)
+    if comparison is not None and comparison != "":
+        if comparison not in TABLE2:
+            raise ConfigError("comparison", comparison, f"one of {tuple(TABLE2)} (Table 2)")
+        t = TABLE2[comparison]
+        zeta = t.zeta_kd if law == "KD" else t.zeta_kdhd
+        psi = 0.0 if law == "KD" else t.psi_kdhd
+    if d_P is None:
+        if zeta is None:
+            raise ConfigError("zeta", zeta, "a damping ratio >= 0, a comparison name, or d_P")
+        d_P = damping_from_zeta(k_P, masses, check_positive(zeta, "zeta", allow_zero=True))
+    if hd_P is None:
+        psi = 0.0 if (psi is None or law == "KD") else check_positive(psi, "psi", allow_zero=True)
+        hd_P = half_damping_from_psi(k_P, masses, psi)
+    d_P = np.array([check_positive(v, f"d_P[{i}]", allow_zero=True) for i, v in enumerate(d_P)])
+    hd_P = np.array([check_positive(v, f"hd_P[{i}]", allow_zero=True) for i, v in enumerate(hd_P)])
+    if law == "KD":
+        hd_P = np.zeros(dim)
+    K = check_spd(principal_to_world(k_P, R_WP, "k"), "K")
+    D = principal_to_world(d_P, R_WP, "d")
+    HD = principal_to_world(hd_P, R_WP, "hd")
+    return ImpedanceGains(law, K, D, HD, alpha, n, Ts)
+
+
+def impedance_wrench(gains: ImpedanceGains, e, e_dot, e_frac) -> np.ndarray:
+    """Cartesian control wrench on the end-effector, W frame.
+
+    KD:    K e + D e^(1)                                           # eq. 6
+    KDHD:  K e + D e^(1) + HD e^(1/2)                              # eq. 10
+    KDHDc: (K - W_{1/2}(n)/Ts^{1/2} HD) e + D e^(1) + HD e^(1/2)   # eq. 24
+    """
+    f = gains.K_effective @ e + gains.D @ e_dot
+    if gains.law != "KD":
+        f = f + gains.HD @ e_frac
+    return f
+
+
+def parallel_joint_effort(J_p, wrench, tau_g=None) -> np.ndarray:
+    """tau = (J_p^T)^-1 wrench + tau_g, for q_dot = J_p x_dot  # eqs. 6, 10, 24"""
+    tau = np.linalg.solve(np.asarray(J_p).T, wrench)
+    return tau if tau_g is None else tau + tau_g
+
+
+def serial_joint_effort(J_s, wrench, tau_g=None) -> np.ndarray:
+    """tau = J_s^T wrench + tau_g, for x_dot = J_s q_dot  # eqs. 13, 14"""
+    tau = np.asarray(J_s).T @ wrench
+    return tau if tau_g is None else tau + tau_g

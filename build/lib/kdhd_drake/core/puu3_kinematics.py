@@ -1,0 +1,220 @@
+"""Kinematics and statics of the 3-PUU translational parallel robot (paper Section 4, Table 1).
+
+Pure NumPy; no Drake. World frame W = the base frame O(x, y, z): origin at the centre of the base
+triangle B1 B2 B3, z along the prismatic axis e. Layout (Figure 2 is missing from our copy of the
+paper; this layout reproduces its per-motor forces):
+
+* ``B_i = R u_i`` with ``u_i`` at 240°, 120°, 0° from +x about +z for i = 1, 2, 3;
+* ``C_i = B_i + q_i e + d (O - B_i)/R`` (lower U-joint centre, shifted toward O);
+* ``A_i = x + r u_i`` (upper U-joint centre on the platform, x = platform origin O');
+* ``|A_i - C_i| = l``, the platform hanging below the sliders:
+  ``q_i = z + sqrt(l^2 - |h_i|^2)``, ``h_i`` the horizontal part of ``A_i - C_i``.
+
+So the geometry reduces to three spheres of radius l about ``P_i = (rho u_i, q_i)`` with
+``rho = R - d - r``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .errors import WorkspaceError
+
+E_Z = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Puu3Geometry:
+    """Geometrical and inertial parameters of the 3-PUU robot (Table 1). SI units."""
+
+    r: float = 0.0693  # moving platform radius [m]
+    R: float = 0.3864  # base platform radius [m]
+    d: float = 0.04  # slider centre to lower U-joint centre [m]
+    l: float = 0.5  # leg length [m]
+    m_platform: float = 5.0  # moving platform, with its three U joints [kg]
+    m_leg: float = 1.0  # one leg [kg]
+    m_slider: float = 1.5  # one slider, with its U joint [kg]
+    angles_deg: tuple = (240.0, 120.0, 0.0)  # directions of B_1, B_2, B_3 about +z from +x
+    # A pose is refused when the condition number of J_p exceeds this (near a singularity).
+    max_condition: float = 1e3
+    # A pose is refused when a leg is this close to horizontal: |h_i| > l cos(min_leg_angle).
+    min_leg_elevation_deg: float = 5.0
+
+    @cached_property
+    def rho(self) -> float:
+        """Horizontal distance of the sphere centres P_i from the z axis: R - d - r [m]."""
+        return self.R - self.d - self.r
+
+    @cached_property
+    def u(self) -> np.ndarray:
+        """Unit vectors u_i of B_i (rows), W frame."""
+        a = np.deg2rad(np.asarray(self.angles_deg))
+        return np.stack([np.cos(a), np.sin(a), np.zeros(3)], axis=1)
+
+    @cached_property
+    def t(self) -> np.ndarray:
+        """Horizontal tangents t_i = e x u_i (rows), W frame: the first axis of both U joints."""
+        return np.cross(E_Z, self.u)
+
+    @cached_property
+    def B(self) -> np.ndarray:
+        return self.R * self.u
+
+    @cached_property
+    def rho_u_xy(self) -> np.ndarray:
+        """rho u_i, horizontal components (rows) [m]."""
+        return self.rho * self.u[:, :2]
+
+    @cached_property
+    def fk_matrix(self) -> np.ndarray:
+        """Inverse of the 2x2 matrix 2 rho (u_i - u_1), i = 2, 3 (horizontal parts) of the FK."""
+        U = self.u[:, :2]
+        return np.linalg.inv(2.0 * self.rho * (U[1:] - U[0]))
+
+    @cached_property
+    def total_moving_mass(self) -> float:
+        return self.m_platform + 3 * (self.m_leg + self.m_slider)
+
+
+DEFAULT_GEOMETRY = Puu3Geometry()
+
+
+def _as_position(x, name="x") -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape != (3,) or not np.all(np.isfinite(x)):
+        raise WorkspaceError(f"{name} = {np.asarray(x).tolist()}: expected three finite coordinates [m]")
+    return x
+
+
+def horizontal_offsets(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """h_i: horizontal part of A_i - C_i (rows), W frame [m]."""
+    x = np.asarray(x, dtype=float)
+    h = x[None, :] - geom.rho * geom.u
+    h[:, 2] = 0.0
+    return h
+
+
+def leg_heights(x, geom: Puu3Geometry = DEFAULT_GEOMETRY, *, check: bool = True) -> np.ndarray:
+    """s_i = sqrt(l^2 - |h_i|^2): vertical extent of each leg [m]; raise outside the workspace."""
+    h = horizontal_offsets(x, geom)
+    s2 = geom.l**2 - np.sum(h**2, axis=1)
+    if check:
+        s_min = geom.l * math.sin(math.radians(geom.min_leg_elevation_deg))
+        bad = np.flatnonzero(s2 < s_min**2)
+        if bad.size:
+            i = int(bad[0])
+            raise WorkspaceError(
+                f"x = {np.round(np.asarray(x), 6).tolist()} m is outside the workspace: leg {i + 1} "
+                f"would need a horizontal reach of {math.sqrt(np.sum(h[i] ** 2)):.4f} m, more than "
+                f"l cos({geom.min_leg_elevation_deg:g}°) = {geom.l * math.cos(math.radians(geom.min_leg_elevation_deg)):.4f} m")
+    return np.sqrt(np.maximum(s2, 0.0))
+
+
+def inverse_kinematics(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """q_i = z + sqrt(l^2 - |h_i|^2)  (Section 4): slider displacements [m] for platform position x_W."""
+    x = _as_position(x)
+    return x[2] + leg_heights(x, geom)
+
+
+def jacobian(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """J_p(x) with q_dot = J_p x_dot  # eq. 7. Row i: [-h_i,x/s_i, -h_i,y/s_i, 1]."""
+    x = _as_position(x)
+    h = horizontal_offsets(x, geom)
+    s = leg_heights(x, geom)
+    J = -h / s[:, None]
+    J[:, 2] = 1.0
+    return J
+
+
+def check_pose(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> float:
+    """Raise WorkspaceError if x is outside the workspace or near a singularity; return cond(J_p)."""
+    J = jacobian(x, geom)
+    cond = float(np.linalg.cond(J))
+    if not math.isfinite(cond) or cond > geom.max_condition:
+        raise WorkspaceError(
+            f"x = {np.round(np.asarray(x, dtype=float), 6).tolist()} m is too close to a singularity: "
+            f"cond(J_p) = {cond:.4g} > {geom.max_condition:g}")
+    return cond
+
+
+def forward_kinematics(q, geom: Puu3Geometry = DEFAULT_GEOMETRY, newton_steps: int = 0) -> np.ndarray:
+    """Platform position x_W from slider displacements q [m]: intersection of three spheres.
+
+    Subtracting sphere 1 from spheres 2, 3 gives the horizontal position as an affine function of
+    z; sphere 1 then gives a quadratic in z whose lower root is the assembly branch of the model
+    (platform below the sliders). The closed form is at round-off over the workspace (tested to
+    1e-12 m); ``newton_steps`` Newton steps on IK(x) = q can polish it further near singularities.
+    """
+    q = np.asarray(q, dtype=float)
+    if q.shape != (3,) or not np.all(np.isfinite(q)):
+        raise WorkspaceError(f"q = {np.asarray(q).tolist()}: expected three finite slider positions [m]")
+    rho, l = geom.rho, geom.l
+    U = geom.u[:, :2]
+    b = q[1:] ** 2 - q[0] ** 2
+    c = -2.0 * (q[1:] - q[0])
+    p0 = geom.fk_matrix @ b  # A p = b + c z with A = 2 rho (U[1:] - U[0])
+    p1 = geom.fk_matrix @ c
+    w = p0 - rho * U[0]
+    qa = p1 @ p1 + 1.0
+    qb = 2.0 * (w @ p1 - q[0])
+    qc = w @ w + q[0] ** 2 - l**2
+    disc = qb * qb - 4.0 * qa * qc
+    if disc < 0:
+        raise WorkspaceError(f"q = {q.tolist()} m: the legs cannot close (no forward-kinematics solution)")
+    z = (-qb - math.sqrt(disc)) / (2.0 * qa)
+    x = np.array([*(p0 + p1 * z), z])
+    for _ in range(newton_steps):
+        x = x - np.linalg.solve(jacobian(x, geom), inverse_kinematics(x, geom) - q)
+    return x
+
+
+def jacobian_at(q, x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """J_p at a consistent pair (q, x = FK(q)), using s_i = q_i - z: the same matrix as
+    :func:`jacobian`, without recomputing the square roots (the controller's fast path)."""
+    s = np.asarray(q, dtype=float) - x[2]
+    J = np.empty((3, 3))
+    J[:, :2] = (geom.rho_u_xy - x[:2]) / s[:, None]
+    J[:, 2] = 1.0
+    return J
+
+
+def leg_directions(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Unit vectors (A_i - C_i)/l (rows), W frame."""
+    h = horizontal_offsets(x, geom)
+    s = leg_heights(x, geom)
+    v = h.copy()
+    v[:, 2] = -s
+    return v / geom.l
+
+
+def lower_u_angles(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Angles (theta_1, theta_2) of each lower U joint (rows) [rad].
+
+    Joint convention (that of Drake's UniversalJoint and of models/3puu.sdf): the slider frame F has
+    x = t_i, y = u_i, z = -e; the leg points along the leg frame's +z; R_FM = Rx(theta_1) Ry(theta_2),
+    so the leg direction in F is (sin th2, -sin th1 cos th2, cos th1 cos th2).
+    """
+    ell = leg_directions(x, geom)
+    out = np.empty((3, 2))
+    for i in range(3):
+        fx, fy, fz = ell[i] @ geom.t[i], ell[i] @ geom.u[i], -ell[i][2]
+        out[i] = math.atan2(-fy, fz), math.asin(max(-1.0, min(1.0, fx)))
+    return out
+
+
+def gravity_effort(x, g_W=(0.0, 0.0, -9.81), geom: Puu3Geometry = DEFAULT_GEOMETRY) -> np.ndarray:
+    """Actuator forces tau_g [N] that hold the robot still against gravity g_W, by virtual work.
+
+    V(x) = -g . (m_p x + sum_i [m_s q_i e + m_l (C_i + A_i)/2]); J_p^T tau_g = grad V, so
+    tau_g = J_p^-T [-(m_p + 3 m_l/2) g - (g.e)(m_s + m_l/2) J_p^T 1]. The leg's mass enters only
+    through its centre of mass, which is mid-length for the thin rod and for the point mass alike.
+    """
+    g = np.asarray(g_W, dtype=float)
+    J = jacobian(x, geom)
+    grad_V = -(geom.m_platform + 1.5 * geom.m_leg) * g \
+        - (g @ E_Z) * (geom.m_slider + 0.5 * geom.m_leg) * (J.T @ np.ones(3))
+    return np.linalg.solve(J.T, grad_V)

@@ -1,0 +1,94 @@
+"""The robot interface the scenario layer builds diagrams with, and what every robot shares."""
+
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.control import RobotKinematics
+
+GRAVITY_W = np.array([0.0, 0.0, -9.81])  # m/s^2, W frame
+
+
+@dataclass
+class PlantConfig:
+    """The robot's physics beyond Drake's MultibodyPlantConfig.
+
+    gravity: True for g = 9.81 m/s^2 along -z_W (compensated by the controller's tau_g); the
+        paper's case studies run without it.
+    leg_inertia: the 3-PUU's legs, "thin_rod" (paper as written) or "point_mass" (leg mass at
+        mid-length); ignored by serial robots.
+    """
+
+    gravity: bool = False
+    leg_inertia: str = "thin_rod"
+
+
+@dataclass(eq=False)
+class RobotHandles:
+    """A robot added to a builder: its plant, SceneGraph and model instance, and robot-specific parts."""
+
+    plant: object
+    scene_graph: object
+    model_instance: object
+
+    @property
+    def actuation_input_port(self):
+        return self.plant.get_actuation_input_port(self.model_instance)
+
+
+class Robot(ABC):
+    """One robot the scenario layer can simulate: everything its diagram needs to know.
+
+    ``kinematics`` is what the controller uses (:class:`~kdhd_drake.core.control.RobotKinematics`);
+    ``name`` a short label.
+    """
+
+    name = "robot"
+    kinematics: RobotKinematics
+
+    @property
+    def num_x(self) -> int:
+        return self.kinematics.num_x
+
+    @abstractmethod
+    def add_plant(self, builder, plant_config, prefix: str = "") -> RobotHandles:
+        """Add the finalized plant (Drake's ``MultibodyPlantConfig`` applied) and a SceneGraph."""
+
+    @abstractmethod
+    def add_sensors(self, builder, handles: RobotHandles, prefix: str = ""):
+        """Add what the controller sees; return the (q_measured, q_dot_measured) output ports."""
+
+    @abstractmethod
+    def set_start(self, handles: RobotHandles, plant_context, x_start) -> None:
+        """Set a consistent state at rest with the external coordinates at ``x_start`` (W frame)."""
+
+    @abstractmethod
+    def wrench_point(self, handles: RobotHandles):
+        """(body, p_BoBq_B): where an external wrench on the end effector acts."""
+
+    def add_health_observer(self, builder, handles: RobotHandles, health, prefix: str = ""):
+        """Add a system that stops an unhealthy run (``health``: a HealthConfig); None if none."""
+        return None
+
+    @abstractmethod
+    def check_reference(self, trajectory, times) -> None:
+        """Raise WorkspaceError (saying at which time) if the reference leaves the workspace."""
+
+    @abstractmethod
+    def signal_spec(self) -> dict:
+        """{signal: [(component, unit), ...]} of the logged signals."""
+
+    def validation_signals(self, plant_states: np.ndarray) -> dict:
+        """Ground-truth signals computed from the logged plant states after a run (none by default)."""
+        return {}
+
+    def run_metrics(self, signals) -> dict:
+        """Robot-specific entries of a run's metrics (none by default)."""
+        return {}
+
+    def generalized_force(self, force_W, torque_W) -> np.ndarray:
+        """The external wrench in the external coordinates: F_W, and the torque about z for a yaw."""
+        F = np.asarray(force_W, dtype=float)
+        return np.append(F, torque_W[2]) if self.num_x == 4 else F

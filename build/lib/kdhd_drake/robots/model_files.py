@@ -1,0 +1,25 @@
+"""Where the robot models are: the ``kdhd_drake.models`` package, which setuptools maps onto the
+repository's top-level ``models/`` folder (so an installed wheel carries the ``.sdf`` files)."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+from ..core.errors import ConfigError
+
+
+def models_dir() -> Path:
+    """The folder of the installed models (``models/`` of the repository in an editable install)."""
+    return Path(str(files("kdhd_drake.models")))
+
+
+def model_file(name: str, parameter: str = "serial.model") -> Path:
+    """``name`` as an existing model file: absolute, relative to the working folder, or in the
+    package's models; else a ConfigError naming ``parameter``."""
+    p = Path(name)
+    if not p.is_absolute() and not p.exists():
+        p = models_dir() / name
+    if not p.is_file():
+        raise ConfigError(parameter, name, "an SDF file, absolute or in the package's models/ folder")
+    return p

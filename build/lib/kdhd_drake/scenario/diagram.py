@@ -1,0 +1,93 @@
+"""Build the diagram of a scenario: robot, sensors, controller, reference, wrench, observer, loggers.
+
+reference (C++ TrajectorySource of x_d sampled at t_k) -> ImpedanceController <- sensors <- plant;
+controller -> plant actuation; WrenchSource -> plant applied spatial forces; the robot's health
+observer. Every logged signal is sampled at the controller period Ts by a VectorLogSink from
+LogVectorOutput; the plant's state is logged too, for validation signals after the run. Between
+two controller samples no system calls Python.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from ..robots.base import RobotHandles
+from ..systems.impedance_controller import ImpedanceController
+from ..systems.reference_source import sampled_reference_source
+from ..systems.wrench_source import WrenchSource, step_wrench
+from .resolve import ResolvedScenario, resolve
+
+
+@dataclass(eq=False)
+class DiagramHandles:
+    """Named parts of a built diagram (``diagram`` is None until the builder is built)."""
+
+    diagram: object
+    resolved: ResolvedScenario
+    robot: RobotHandles
+    controller: ImpedanceController
+    observer: object
+    wrench: WrenchSource
+    reference: object
+    loggers: dict = field(default_factory=dict)
+
+
+def build_diagram(scenario, meshcat=None) -> DiagramHandles:
+    """The diagram of ``scenario`` (a Scenario or a ResolvedScenario) with its loggers."""
+    builder = DiagramBuilder()
+    handles = add_scenario(builder, scenario, meshcat=meshcat)
+    handles.diagram = builder.Build()
+    return handles
+
+
+def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=None) -> DiagramHandles:
+    """Add everything of ``scenario`` to ``builder`` (system names start with ``prefix``).
+
+    Returns the handles with ``diagram = None``; several scenarios can share one builder (each
+    gets its own plant and SceneGraph), e.g. to show two controllers side by side in Meshcat.
+    With ``meshcat``, the scenario's VisualizationConfig is applied (Drake's ApplyVisualizationConfig).
+    """
+    r = resolve(scenario)
+    s, robot, Ts = r.scenario, r.robot, r.Ts
+    handles = robot.add_plant(builder, s.plant_config, prefix)
+    plant = handles.plant
+    q_port, q_dot_port = robot.add_sensors(builder, handles, prefix)
+    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
+        r.law, s.controller.actuation_delay_samples, r.sample_lead))
+    builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
+    ref = builder.AddNamedSystem(prefix + "reference", sampled_reference_source(
+        r.reference, Ts, r.end_time, r.sample_lead))
+    builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
+    if r.law.derivative == "measured_velocity":
+        ref_dot = builder.AddNamedSystem(prefix + "reference_dot", sampled_reference_source(
+            r.reference.derivative(1), Ts, r.end_time, r.sample_lead))
+        builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
+        builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
+    builder.Connect(ctrl.GetOutputPort("actuation"), handles.actuation_input_port)
+    w = s.wrench
+    body, p_BoBq_B = robot.wrench_point(handles)
+    times, wrenches = step_wrench(w.force_W, w.torque_W, w.t_start)
+    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(
+        plant, body, times, wrenches, p_BoBq_B, plant_step=r.plant_step, switch_lead=r.sample_lead))
+    if not r.wrench_is_zero:  # an unconnected port applies no force, at no cost
+        builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    observer = robot.add_health_observer(builder, handles, s.health, prefix)
+    if meshcat is not None:
+        from pydrake.visualization import ApplyVisualizationConfig
+
+        ApplyVisualizationConfig(s.visualization, builder, meshcat=meshcat)
+    loggers = {
+        "q": LogVectorOutput(q_port, builder, Ts),
+        "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
+        "xd": LogVectorOutput(ctrl.GetOutputPort("x_desired_sampled"), builder, Ts),
+        "x": LogVectorOutput(ctrl.GetOutputPort("x_measured"), builder, Ts),
+        "e": LogVectorOutput(ctrl.GetOutputPort("error"), builder, Ts),
+        "edot": LogVectorOutput(ctrl.GetOutputPort("error_dot"), builder, Ts),
+        "efrac": LogVectorOutput(ctrl.GetOutputPort("error_frac"), builder, Ts),
+        "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
+        "state": LogVectorOutput(plant.get_state_output_port(), builder, Ts),
+    }
+    return DiagramHandles(None, r, handles, ctrl, observer, wrench, ref, loggers)

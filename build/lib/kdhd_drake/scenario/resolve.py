@@ -1,0 +1,154 @@
+"""One resolve step: validate a Scenario once and produce what a run needs (robot, gains, law,
+reference, timing). Nothing downstream checks a value again."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.control import DERIVATIVES, ImpedanceControlLaw
+from ..core.errors import ConfigError
+from ..core.fractional import HISTORY_STARTS
+from ..core.impedance import ImpedanceGains, check_law, make_gains
+from ..robots.base import Robot
+from ..systems.impedance_controller import sample_lead_for
+from .reference import reference_trajectory
+from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite
+
+
+def controller_gains(controller, num_x: int = 3) -> ImpedanceGains:
+    """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22).
+
+    A bad value raises ConfigError naming it as a scenario key (``controller.k_P[1]``, ...).
+    """
+    c = controller
+    try:
+        if c.R_WP:
+            R_WP = np.asarray(c.R_WP, dtype=float)
+            if R_WP.shape != (3, 3):
+                raise ConfigError("R_WP", c.R_WP, "a 3 x 3 rotation matrix (rows: the P axes in W)")
+        else:
+            th = math.radians(c.principal_rotation_z_deg)
+            R_WP = np.array([[math.cos(th), math.sin(th), 0.0], [-math.sin(th), math.cos(th), 0.0], [0, 0, 1.0]])
+        if len(c.k_P) != num_x:
+            raise ConfigError("k_P", c.k_P, f"{num_x} principal stiffnesses, one per external coordinate")
+        for name in ("d_P", "hd_P", "mass_P"):
+            if getattr(c, name) and len(getattr(c, name)) != num_x:
+                raise ConfigError(name, getattr(c, name), f"{num_x} principal values, or nothing")
+        return make_gains(
+            check_law(c.law), c.k_P, R_WP, mass=c.mass_P or c.mass, comparison=c.comparison or None, zeta=c.zeta,
+            psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
+    except ConfigError as err:
+        if err.parameter.startswith("controller."):
+            raise
+        raise ConfigError(f"controller.{err.parameter}", err.value, err.expected) from None
+
+
+@dataclass(eq=False)
+class ResolvedScenario:
+    """A validated scenario and everything derived from it, computed once.
+
+    ``robot``: the Robot; ``gains``: world-frame gains; ``law``: the pure control law;
+    ``reference``: x_d(t) as a PiecewisePolynomial (W frame); ``plant_step``: the plant's step h
+    [s] (0 for a continuous plant); ``sample_lead``: how long before t_k the controller samples;
+    ``end_time`` [s]; ``n_samples``: samples logged, at t_k = k Ts for k = 0 .. end_time/Ts.
+    """
+
+    scenario: Scenario
+    robot: Robot
+    gains: ImpedanceGains
+    law: ImpedanceControlLaw
+    reference: object
+    plant_step: float
+    sample_lead: float
+    end_time: float
+    n_samples: int
+
+    @property
+    def Ts(self) -> float:
+        return self.gains.Ts
+
+    @property
+    def wrench_is_zero(self) -> bool:
+        w = self.scenario.wrench
+        return not (np.any(w.force_W) or np.any(w.torque_W))
+
+    def static_stiffness(self) -> np.ndarray:
+        """K for KD and KDHDc, K + W_alpha(n)/Ts^alpha HD for KDHD (the steady-state stiffness)."""
+        return self.gains.static_stiffness
+
+    def static_displacement(self) -> np.ndarray:
+        """x - x_d at steady state under the step wrench: K_static^-1 F (external coordinates)."""
+        w = self.scenario.wrench
+        return np.linalg.solve(self.static_stiffness(), self.robot.generalized_force(w.force_W, w.torque_W))
+
+
+def _check_vector(value, name, unit):
+    if len(value) != 3:
+        raise ConfigError(name, value, f"three coordinates [{unit}], W frame")
+
+
+def make_robot(scenario: Scenario) -> Robot:
+    """The Robot of ``scenario.robot`` (its model loaded and checked)."""
+    if scenario.robot == "puu3":
+        from ..robots.puu3 import Puu3Robot
+
+        return Puu3Robot(scenario.plant)
+    if scenario.robot == "serial":
+        from ..robots.serial import SerialRobot
+
+        return SerialRobot(scenario.serial, scenario.plant, scenario.plant_config)
+    raise ConfigError("robot", scenario.robot, f"one of {ROBOTS}")
+
+
+def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenario:
+    """Check everything that can be checked before simulating; raise ConfigError/WorkspaceError.
+
+    The reference is checked at every controller sample (and, for the 3-PUU, at its breakpoints):
+    a point outside the workspace or too close to a singularity is an error that says at which time
+    (``check_reference=False`` skips that walk, for a scenario known to have passed it).
+    """
+    if isinstance(scenario, ResolvedScenario):
+        return scenario
+    check_finite(scenario)
+    c, pc = scenario.controller, scenario.plant_config
+    if scenario.robot not in ROBOTS:
+        raise ConfigError("robot", scenario.robot, f"one of {ROBOTS}")
+    if scenario.duration < 0:
+        raise ConfigError("duration", scenario.duration, "a duration in seconds > 0 (or 0 for the trajectory's)")
+    w, health = scenario.wrench, scenario.health
+    _check_vector(w.force_W, "wrench.force_W", "N")
+    _check_vector(w.torque_W, "wrench.torque_W", "N m")
+    if not w.t_start >= 0:
+        raise ConfigError("wrench.t_start", w.t_start, "a time in seconds >= 0")
+    for name in ("max_closure_m", "max_rotation_rad", "check_period"):
+        if not getattr(health, name) > 0:
+            raise ConfigError(f"health.{name}", getattr(health, name), "a number > 0")
+    if c.derivative not in DERIVATIVES:
+        raise ConfigError("controller.derivative", c.derivative, f"one of {DERIVATIVES}")
+    if c.history_start not in HISTORY_STARTS:
+        raise ConfigError("controller.history_start", c.history_start, f"one of {HISTORY_STARTS}")
+    if isinstance(c.actuation_delay_samples, bool) or c.actuation_delay_samples < 0:
+        raise ConfigError("controller.actuation_delay_samples", c.actuation_delay_samples, "an integer >= 0")
+    if scenario.trajectory.kind not in TRAJECTORY_KINDS:
+        raise ConfigError("trajectory.kind", scenario.trajectory.kind, f"one of {TRAJECTORY_KINDS}")
+    robot = make_robot(scenario)
+    gains = controller_gains(c, robot.num_x)
+    h = pc.time_step
+    if not h > 0:
+        raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0")
+    if h > gains.Ts * (1 + 1e-12):
+        raise ConfigError("plant_config.time_step", h, f"a step no larger than controller.Ts = {gains.Ts} s")
+    ratio = gains.Ts / h
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ConfigError("plant_config.time_step", h, f"a step that divides controller.Ts = {gains.Ts} s")
+    reference = reference_trajectory(scenario.trajectory, robot.num_x)
+    T = scenario.end_time
+    if check_reference:
+        robot.check_reference(reference, np.arange(0.0, T + gains.Ts / 2, gains.Ts))
+    law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start)
+    return ResolvedScenario(scenario=scenario, robot=robot, gains=gains, law=law, reference=reference,
+                            plant_step=h, sample_lead=sample_lead_for(h), end_time=T,
+                            n_samples=int(round(T / gains.Ts)) + 1)

@@ -1,0 +1,116 @@
+"""Run a scenario and return its logged signals (:class:`Signals`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from ..core.errors import SimulationHealthError
+from .diagram import DiagramHandles, build_diagram
+from .resolve import ResolvedScenario, resolve
+from .schema import Scenario
+
+# The controller's logged signals; the others (q, state) come from the plant at t_k.
+CONTROLLER_SIGNALS = ("tau", "xd", "x", "e", "edot", "efrac")
+
+
+@dataclass(eq=False)
+class Signals:
+    """Logged signals of one run, sampled at t_k = k Ts, W frame, SI units.
+
+    ``sig[name]`` is an array (samples x components); ``spec`` gives names and units. Row k holds
+    the plant at t_k and what the controller computed from the measurement at t_k (x_d, x, e,
+    e^(1), e^(alpha), and tau, the effort held on [t_k, t_{k+1})). The robot's validation signals
+    (for the 3-PUU: xp, closure, rotation) are computed from ``plant_state`` when first read.
+    """
+
+    t: np.ndarray
+    data: dict
+    scenario: Scenario
+    plant_state: np.ndarray  # the plant's full state at each sample (positions then velocities)
+    _resolved: Optional[ResolvedScenario] = None
+
+    @property
+    def resolved(self) -> ResolvedScenario:
+        """The run's resolved scenario (resolved again, without the workspace check, after unpickling)."""
+        if self._resolved is None:
+            self._resolved = resolve(self.scenario, check_reference=False)
+        return self._resolved
+
+    def __getstate__(self):
+        # The resolved scenario holds Drake objects (a serial robot's plant): a pickled run, e.g.
+        # from a worker process, carries the scenario and resolves it again where it is read.
+        state = self.__dict__.copy()
+        state["_resolved"] = None
+        return state
+
+    def __getitem__(self, name) -> np.ndarray:
+        if name not in self.data:
+            extra = self.resolved.robot.validation_signals(self.plant_state)
+            if name not in extra:
+                raise KeyError(f"no signal {name!r}; this run has {sorted(self.spec)}")
+            self.data.update(extra)
+        return self.data[name]
+
+    @property
+    def spec(self) -> dict:
+        """{signal: [(component, unit), ...]} of this run's robot."""
+        return self.resolved.robot.signal_spec()
+
+    @property
+    def joint_units(self):
+        """(position unit, effort unit) per joint for a serial robot, else None."""
+        return getattr(self.resolved.robot, "joint_units", None)
+
+    def columns(self) -> tuple[list[str], np.ndarray]:
+        """(header, table) with one row per sample: t_s then f"{name}_{component}_{unit}"."""
+        names = ["t_s"]
+        cols = [self.t[:, None]]
+        alpha = f"{self.scenario.controller.alpha:g}"
+        for name, comps in self.spec.items():
+            for c, unit in comps:
+                u = unit.replace("^alpha", alpha).replace("/", "_per_").replace(" ", "_")
+                names.append(f"{name}_{c}_{u}" if c else f"{name}_{u}")
+            cols.append(self[name].reshape(len(self.t), -1))
+        return names, np.hstack(cols)
+
+
+def _log(logger, context):
+    log = logger.FindLog(context)
+    return log.sample_times(), log.data().T
+
+
+def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
+    """Run ``scenario`` (a Scenario or ResolvedScenario) from its start pose at rest; return its
+    signals from 0 to its end time.
+
+    Raises SimulationHealthError if the robot's health observer stops the run.
+    """
+    handles = handles or build_diagram(scenario)
+    r = handles.resolved
+    simulator = Simulator(handles.diagram)
+    ApplySimulatorConfig(r.scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    plant_context = handles.robot.plant.GetMyMutableContextFromRoot(context)
+    r.robot.set_start(handles.robot, plant_context, r.reference.value(0.0).ravel())
+    Ts, n = r.Ts, r.n_samples
+    simulator.Initialize()
+    try:
+        # One sample more than needed, so that a controller whose update runs at t_k itself (a
+        # continuous plant) is logged at t_{k+1}; the half sample keeps that publish inside the run.
+        simulator.AdvanceTo(r.end_time + 1.5 * Ts)
+    except RuntimeError as err:
+        raise SimulationHealthError(f"scenario {r.scenario.name!r}: {err}") from None
+    logs = {k: _log(lg, context) for k, lg in handles.loggers.items()}
+    # A logger's publish at t_k runs before the updates at t_k: it sees the controller's sample k
+    # when that ran at t_k - lead (lead > 0), and only at t_{k+1} when it ran at t_k (lead = 0).
+    shift = 1 if r.sample_lead == 0 else 0
+    rows = lambda k: logs[k][1][(shift if k in CONTROLLER_SIGNALS else 0):][:n]  # noqa: E731
+    data = {k: rows(k) for k in CONTROLLER_SIGNALS + ("q",)}
+    # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
+    data["F"] = rows("wrench")[:, [0, 1, 2, 5][:r.robot.num_x]]
+    assert all(len(v) == n for v in data.values()), {k: len(v) for k, v in data.items()}
+    return Signals(t=logs["q"][0][:n], data=data, scenario=r.scenario, plant_state=rows("state"), _resolved=r)

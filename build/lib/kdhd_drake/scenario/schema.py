@@ -1,0 +1,273 @@
+"""Scenarios as data: dataclasses loadable from YAML with ``pydrake.common.yaml.yaml_load_typed``.
+
+Every field is SI; vectors are in the world frame W (``_W``) or the principal frame P (``_P``).
+Drake's own configs are fields as in Drake's ``hardware_sim`` example: ``plant_config``
+(MultibodyPlantConfig: the plant's step and solver), ``simulator_config`` (SimulatorConfig) and
+``visualization`` (VisualizationConfig, used when a Meshcat is given).
+"""
+
+
+import copyreg
+import dataclasses
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from pydrake.geometry import Rgba
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.visualization import VisualizationConfig
+
+from ..core.errors import ConfigError
+from ..robots.base import PlantConfig
+from ..robots.puu3 import default_plant_config
+from ..robots.serial import SerialRobotConfig
+
+TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
+
+
+def _drake_config(cls, values: dict):
+    return cls(**values)
+
+
+def _reduce_drake_config(config):
+    """Pickle Drake's config structs by their fields (pydrake's are not picklable), so that a
+    Scenario can go to a worker process."""
+    return _drake_config, (type(config), {f.name: getattr(config, f.name) for f in type(config).__fields__})
+
+
+def _rgba(values):
+    return Rgba(*values)
+
+
+for _cls in (MultibodyPlantConfig, SimulatorConfig, VisualizationConfig):
+    copyreg.pickle(_cls, _reduce_drake_config)
+copyreg.pickle(Rgba, lambda c: (_rgba, (tuple(c.rgba),)))
+ROBOTS = ("puu3", "serial")
+
+
+class ScenarioFileError(ConfigError):
+    """A scenario file whose YAML does not fit the Scenario schema (unknown key, wrong type)."""
+
+    def __init__(self, source: str, reason: str):
+        super().__init__("scenario", source, "YAML keys and types of the Scenario schema")
+        self.reason = reason
+        self.args = (f"scenario {source}: {reason} (see the Scenario dataclasses in kdhd_drake/scenario/schema.py)",)
+
+    def __str__(self):
+        return self.args[0]
+
+
+@dataclass
+class ControllerConfig:
+    """The impedance controller: law, gains and fractional filter.
+
+    Gains: principal stiffnesses ``k_P`` [N/m] in the frame P given by ``R_WP`` (rows: the P axes in
+    W; eq. 8) or, if ``R_WP`` is empty, by a rotation of ``principal_rotation_z_deg`` about z (the
+    paper's eq. 25 form). Dampings from a Table 2 ``comparison`` ("I", "II", "III"), else from
+    ``zeta``/``psi``, else explicit ``d_P`` [N s/m] / ``hd_P`` [N s^(1/2)/m]; ``mass`` [kg] is the m of
+    eqs. 17, 21, 22, or ``mass_P`` one per principal axis (kg m^2 for the yaw of Schoenflies motion).
+    With four external coordinates (x, y, z, yaw) ``k_P`` has four values (the last in N m/rad) and
+    a 3 x 3 ``R_WP`` (or the z rotation) acts on the translational block.
+
+    Filter: order ``alpha``, memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s];
+    ``derivative``: "backward_difference" (from the error history) or "measured_velocity";
+    ``history_start``: "first_sample" or "zeros"; ``actuation_delay_samples``: whole samples of
+    extra delay between a sample and its effort.
+    """
+
+    law: str = "KDHD"
+    Ts: float = 0.005
+    n: int = 10
+    alpha: float = 0.5
+    derivative: str = "backward_difference"
+    history_start: str = "first_sample"
+    actuation_delay_samples: int = 0
+    k_P: list[float] = field(default_factory=lambda: [1e3, 1e3, 1e3])
+    R_WP: list[list[float]] = field(default_factory=list)
+    principal_rotation_z_deg: float = 0.0
+    mass: float = 5.0
+    mass_P: list[float] = field(default_factory=list)
+    comparison: str = "I"
+    zeta: Optional[float] = None
+    psi: Optional[float] = None
+    d_P: list[float] = field(default_factory=list)
+    hd_P: list[float] = field(default_factory=list)
+
+
+@dataclass
+class TrajectoryConfig:
+    """The reference x_d(t) of the platform origin (or end-effector), W frame [m] (and yaw [rad]).
+
+    ``trapezoid``: the four phases of case study A from ``start_W`` by ``displacement_W`` in
+    ``t_ramp`` [s], hold ``t_stop`` [s], back in ``t_ramp``, hold ``t_stop``. ``constant``: stays at
+    ``start_W``. ``piecewise_linear``: through ``positions_W`` at ``times`` (first time 0).
+    """
+
+    kind: str = "trapezoid"
+    start_W: list[float] = field(default_factory=lambda: [0.0, 0.0, -0.35])
+    displacement_W: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
+    t_ramp: float = 0.5
+    t_stop: float = 3.0
+    times: list[float] = field(default_factory=list)
+    positions_W: list[list[float]] = field(default_factory=list)
+
+
+@dataclass
+class WrenchConfig:
+    """External wrench on the platform origin (or the end-effector frame), W frame: a step at
+    ``t_start`` [s] to ``force_W`` [N] and ``torque_W`` [N m]."""
+
+    force_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    torque_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    t_start: float = 0.0
+
+
+@dataclass
+class HealthConfig:
+    """Thresholds that stop an unhealthy simulation, checked every ``check_period`` seconds:
+    a non-finite state, a loop-closure error above ``max_closure_m`` [m], or a platform rotation
+    above ``max_rotation_rad`` [rad]. The defaults are 100x and 300x what a healthy run shows."""
+
+    max_closure_m: float = 1e-4
+    max_rotation_rad: float = 1e-3
+    check_period: float = 0.025
+
+
+@dataclass
+class Scenario:
+    """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant).
+
+    ``robot``: "puu3" (the paper's parallel robot) or "serial" (an SDF model, see ``serial``).
+    """
+
+    name: str = "scenario"
+    robot: str = "puu3"
+    serial: SerialRobotConfig = field(default_factory=SerialRobotConfig)
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    wrench: WrenchConfig = field(default_factory=WrenchConfig)
+    health: HealthConfig = field(default_factory=HealthConfig)
+    duration: float = 0.0
+
+    @property
+    def end_time(self) -> float:
+        if self.duration > 0:
+            return float(self.duration)
+        tr = self.trajectory
+        if tr.kind == "trapezoid":
+            return 2.0 * (tr.t_ramp + tr.t_stop)
+        if tr.kind == "piecewise_linear" and tr.times:
+            return float(tr.times[-1])
+        return 3.0
+
+
+def _fields(obj):
+    """(name, value) of a dataclass's fields or of a Drake config's (``__fields__``)."""
+    if dataclasses.is_dataclass(obj):
+        return [(f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+    if hasattr(type(obj), "__fields__"):
+        return [(f.name, getattr(obj, f.name)) for f in type(obj).__fields__]
+    return None
+
+
+def _walk_numbers(obj, prefix=""):
+    """Yield (dotted name, value) for every number in a nested config/list structure."""
+    fields = _fields(obj)
+    if fields is not None:
+        for name, value in fields:
+            yield from _walk_numbers(value, f"{prefix}.{name}" if prefix else name)
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            yield from _walk_numbers(v, f"{prefix}[{i}]")
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield prefix, obj
+
+
+def check_finite(scenario: Scenario) -> None:
+    """Raise ConfigError naming the first NaN or infinity anywhere in the scenario."""
+    for name, value in _walk_numbers(scenario):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(name, value, "a finite number")
+
+
+_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
+
+
+def with_changes(scenario: Scenario, changes: Optional[dict] = None, **keyword_changes) -> Scenario:
+    """A copy of ``scenario`` with fields changed by dotted path: ``{"controller.law": "KD",
+    "controller.k_P[2]": 2e3}``; as keywords, ``__`` stands for the dot (``controller__law="KD"``).
+    An unknown path is a ConfigError naming it. ``scenario`` itself is not changed."""
+    import copy
+
+    out = copy.deepcopy(scenario)
+    items = dict(changes or {})
+    items.update({k.replace("__", "."): v for k, v in keyword_changes.items()})
+    for path, value in items.items():
+        _set_path(out, path, value)
+    return out
+
+
+def _set_path(obj, path: str, value) -> None:
+    parts = path.split(".")
+    for depth, part in enumerate(parts):
+        m = _PART.match(part)
+        if m is None or not hasattr(obj, m.group(1)) or callable(getattr(obj, m.group(1))):
+            raise ConfigError(path, value, "a dotted path of Scenario fields (e.g. controller.k_P[2])")
+        name, indices = m.group(1), [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+        last = depth == len(parts) - 1
+        if last and not indices:
+            setattr(obj, name, value)
+            return
+        target = getattr(obj, name)
+        for j, i in enumerate(indices):
+            if not isinstance(target, list) or i >= len(target):
+                raise ConfigError(path, value, f"an index into {name} (it has {len(target) if isinstance(target, list) else 0} entries)")
+            if last and j == len(indices) - 1:
+                target[i] = value
+                return
+            target = target[i]
+        obj = target
+
+
+def load_scenario(path, defaults: Optional[Scenario] = None) -> Scenario:
+    """Load a Scenario from a YAML file (keys not given keep ``defaults``' values, or the dataclass
+    defaults); unknown keys and wrong types raise ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError("scenario file", str(path), "an existing, readable YAML file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError("scenario file", str(path), f"a readable YAML file ({err})") from None
+    return load_scenario_text(text, source=str(path), defaults=defaults)
+
+
+def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[Scenario] = None) -> Scenario:
+    from pydrake.common.yaml import yaml_load_typed
+
+    try:
+        if defaults is None:
+            scenario = yaml_load_typed(schema=Scenario, data=text)
+        else:
+            import copy
+
+            scenario = yaml_load_typed(data=text, defaults=copy.deepcopy(defaults))
+    except Exception as err:  # yaml_load_typed raises RuntimeError / TypeError / ValueError naming the key
+        msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ScenarioFileError(source, msg) from None
+    check_finite(scenario)
+    return scenario
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The scenario as YAML (every key, defaults included): ``load_scenario_text`` gives it back."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    return yaml_dump_typed(scenario)

@@ -1,0 +1,60 @@
+"""Validation signals of a closed-chain robot from the simulator, and a health check that stops a
+run whose loops open, whose platform turns, or whose state is not finite."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from ..core.errors import SimulationHealthError
+
+
+class ClosureObserver(LeafSystem):
+    """Not what a controller may use: ground truth from the plant, and a health check.
+
+    ``measure(plant_context) -> (x_W [m], closure error [m], rotation [rad])`` evaluates the
+    robot's own closure measure in a plant context this system owns. Input ``plant_state``; output
+    ``platform_state`` (x_W (3), closure error, rotation angle).
+
+    With ``check_period`` > 0 it checks, every ``check_period`` seconds, that the state is finite,
+    the closure error is at most ``max_closure_m`` and the rotation at most ``max_rotation_rad``;
+    otherwise it raises SimulationHealthError (what, when, by how much), which stops the run.
+    (An exception, not ``EventStatus.Failed``: in pydrake 1.51 a Failed status returned from a
+    Python publish callback crashed the process.)
+    """
+
+    def __init__(self, plant, measure: Callable, check_period: float = 0.0, max_closure_m: float = 1e-4,
+                 max_rotation_rad: float = 1e-3):
+        super().__init__()
+        self._plant, self._measure = plant, measure
+        self._plant_context = plant.CreateDefaultContext()
+        self.DeclareVectorInputPort("plant_state", plant.num_positions() + plant.num_velocities())
+        self.DeclareVectorOutputPort("platform_state", 5, self._calc,
+                                     prerequisites_of_calc={self.get_input_port(0).ticket()})
+        self._max_closure, self._max_rotation = max_closure_m, max_rotation_rad
+        if check_period > 0:
+            self.DeclarePeriodicPublishEvent(check_period, 0.0, self._check)
+
+    def _calc(self, context, output):
+        state = self.get_input_port(0).Eval(context)
+        if not np.all(np.isfinite(state)):
+            output.SetFromVector(np.full(5, np.nan))
+            return
+        self._plant.SetPositionsAndVelocities(self._plant_context, state)
+        x, closure, angle = self._measure(self._plant_context)
+        output.SetFromVector(np.concatenate([x, [closure, angle]]))
+
+    def _check(self, context):
+        t = context.get_time()
+        v = self.get_output_port(0).Eval(context)
+        if not np.all(np.isfinite(v)):
+            raise SimulationHealthError(f"the plant state is not finite at t = {t:.4f} s")
+        if v[3] > self._max_closure:
+            raise SimulationHealthError(f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+                                        f"health.max_closure_m = {self._max_closure:g} m")
+        if v[4] > self._max_rotation:
+            raise SimulationHealthError(f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+                                        f"health.max_rotation_rad = {self._max_rotation:g} rad")
+        return EventStatus.Succeeded()
