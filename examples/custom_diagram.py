@@ -4,8 +4,8 @@
 
 What a user would copy: the robot (add_3puu), the sensors a real controller has (add_slider_sensors,
 a JointSensors system), the KDHDc controller (ImpedanceController around the pure-NumPy law), a
-reference from Drake's trajectories sampled at the controller's instants (sampled_reference_source),
-an external wrench sampled every Ts (WrenchSource.sampled), loggers (LogVectorOutput) and a Simulator.
+reference from Drake's trajectories (TrajectorySource), an external wrench sampled every Ts
+(WrenchSource.sampled), loggers (LogVectorOutput) and a Simulator.
 """
 
 import argparse
@@ -15,14 +15,13 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from kdhd_drake.core.control import ImpedanceControlLaw, Puu3Kinematics
 from kdhd_drake.core.impedance import make_gains
 from kdhd_drake.robots.puu3 import add_3puu, add_slider_sensors, set_platform_position
-from kdhd_drake.systems.impedance_controller import ImpedanceController, sample_lead_for
-from kdhd_drake.systems.reference_source import sampled_reference_source
+from kdhd_drake.systems.impedance_controller import ImpedanceController
 from kdhd_drake.systems.wrench_source import WrenchSource
 
 CENTRE_W = np.array([0.0, 0.0, -0.35])  # m
@@ -47,18 +46,16 @@ def build(duration, Ts=0.005, h=0.001):
     builder = DiagramBuilder()
     robot = add_3puu(builder, MultibodyPlantConfig(time_step=h, discrete_contact_approximation="sap"))
     gains = make_gains("KDHDc", [2e3, 2e3, 5e2], comparison="II", Ts=Ts)
-    lead = sample_lead_for(h)  # the controller samples h/2 before t_k, after the plant step to t_k
-    controller = builder.AddSystem(ImpedanceController(ImpedanceControlLaw(gains, Puu3Kinematics()), sample_lead=lead))
+    controller = builder.AddSystem(ImpedanceController(ImpedanceControlLaw(gains, Puu3Kinematics())))
     sensors = add_slider_sensors(builder, robot)
-    reference = builder.AddSystem(sampled_reference_source(circle(duration), Ts, duration, lead))
-    wrench = builder.AddSystem(WrenchSource.sampled(robot.plant, robot.platform, push, Ts, plant_step=h,
-                                                    switch_lead=lead))
+    reference = builder.AddSystem(TrajectorySource(circle(duration)))
+    wrench = builder.AddSystem(WrenchSource.sampled(robot.plant, robot.platform, push, Ts))
     builder.Connect(sensors.GetOutputPort("q_measured"), controller.GetInputPort("q_measured"))
     builder.Connect(reference.get_output_port(), controller.GetInputPort("x_desired"))
     builder.Connect(controller.GetOutputPort("actuation"), robot.actuation_input_port)
     builder.Connect(wrench.GetOutputPort("spatial_forces"), robot.plant.get_applied_spatial_force_input_port())
     logs = {
-        "x_d": LogVectorOutput(controller.GetOutputPort("x_desired_sampled"), builder, Ts),
+        "x_d": LogVectorOutput(reference.get_output_port(), builder, Ts),
         "x": LogVectorOutput(controller.GetOutputPort("x_measured"), builder, Ts),
         "tau": LogVectorOutput(controller.GetOutputPort("actuation"), builder, Ts),
         "F": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
@@ -98,7 +95,8 @@ def main(argv=None):
     b.legend()
     fig.tight_layout()
     fig.savefig(out / "custom_diagram.png", dpi=110)
-    err = np.max(np.linalg.norm(data["x"][1][:2] - data["x_d"][1][:2], axis=0))  # both at t_k
+    # The controller's x of sample k is logged at t_{k+1} (a logger publishes before the updates).
+    err = np.max(np.linalg.norm(data["x"][1][:2, 1:] - data["x_d"][1][:2, :-1], axis=0))
     print(f"wrote {out / 'custom_diagram.png'}; largest horizontal tracking error {err * 1e3:.2f} mm")
     return err
 

@@ -11,7 +11,7 @@ import platform
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -62,29 +62,38 @@ def _mp_context():
     return get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
 
 
-def run_all(scenarios, jobs=None, progress=True):
-    """Simulate the unique scenarios in parallel; return {run key: Signals}."""
+def worker_pool(jobs=None):
+    """A process pool of ``jobs`` workers (default: all cores), or None for one job (run here)."""
+    jobs = jobs or os.cpu_count() or 1
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context()) if jobs > 1 else None
+
+
+def run_all(scenarios, jobs=None, progress=True, pool=None):
+    """Simulate the unique scenarios in parallel (in ``pool``, or a pool of ``jobs`` made here);
+    return {run key: Signals}."""
     unique = {}
     for s in scenarios:
         unique.setdefault(_run_key(s), s)
-    jobs = jobs or os.cpu_count() or 1
     bar = Progress(len(unique)) if progress else None
     results = {}
     # Longest runs first keeps both cores busy to the end.
     order = sorted(unique.items(), key=lambda kv: -kv[1].end_time)
-    if jobs == 1:
+    own = pool is None and (jobs or os.cpu_count() or 1) > 1
+    pool = worker_pool(jobs) if own else pool
+    if pool is None:
         for key, s in order:
             results[key] = _simulate(s)
             bar and bar.tick(s.name)
         return results
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context()) as pool:
+    try:
         futures = {pool.submit(_simulate, s): (key, s) for key, s in order}
-        from concurrent.futures import as_completed
-
         for fut in as_completed(futures):
             key, s = futures[fut]
             results[key] = fut.result()
             bar and bar.tick(s.name)
+    finally:
+        if own:
+            pool.shutdown(cancel_futures=True)
     return results
 
 
@@ -157,13 +166,25 @@ def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
 
 
 def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
-    from . import figures
+    from . import figures  # noqa: F401  (Matplotlib is loaded before the workers fork)
 
     case_a_runs = [r.scenario(c, law, tr) for r in SENSITIVITY for (c, law, tr) in TABLE3]
     k1e4 = [cases.case_a("I", law, 0.5, 1e4) for law in LAWS_A]
     steady = [("B", "B", cases.case_b(law)) for law in LAWS_BC]
     steady += [("C", f, cases.case_c(law, f)) for f in cases.CASE_C_FORCES for law in LAWS_BC]
-    results = run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress)
+    pool = worker_pool(jobs)
+    try:
+        return _analyse(stage, pool, run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress, pool),
+                        k1e4, steady, animation)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+
+
+def _analyse(stage: Path, pool, results, k1e4, steady, animation) -> dict:
+    """Tables, figures (in the pool's workers, while the tables are written here), report."""
+    from . import figures
+
     write_run_scenarios(stage / "scenarios", results)
 
     tables = {r.key: table3_rows(r, results) for r in SENSITIVITY}
@@ -175,18 +196,20 @@ def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
               ["case", "law", "force_x_N", "force_y_N", "force_z_N", "axis", "displacement_mm", "expected_mm"],
               steady_rows)
 
-    # Figures.
+    # Figures: the per-case ones in the workers, the others here meanwhile.
     get = lambda s: results[_run_key(s)]
-    figs = {}
-    figs["fig01"] = figures.figure1(stage)
     a_kd, a_hd = (get(AS_WRITTEN.scenario("I", law, 0.5)) for law in LAWS_A)
-    figs.update(figures.case_a_figures(stage, [a_kd, a_hd], [get(s) for s in k1e4]))
-    figs.update(figures.case_b_figures(stage, [get(s) for _, _, s in steady[:3]]))
-    figs.update(figures.case_c_figures(stage, {f: [get(s) for c, ff, s in steady if ff == f]
-                                               for f in cases.CASE_C_FORCES}))
+    jobs = [(figures.case_a_figures, (stage, [a_kd, a_hd], [get(s) for s in k1e4])),
+            (figures.case_c_figures, (stage, {f: [get(s) for c, ff, s in steady if ff == f] for f in cases.CASE_C_FORCES})),
+            (figures.case_b_figures, (stage, [get(s) for _, _, s in steady[:3]]))]
+    pending = [pool.submit(f, *args) for f, args in jobs] if pool is not None else []
+    figs = {} if pool is not None else {k: v for f, args in jobs for k, v in f(*args).items()}
+    figs["fig01"] = figures.figure1(stage)
     figs["table3_diff"] = figures.table3_difference_map(
         stage, {"paper as written": differences(tables["as_written"]),
                 "best-supported reading": differences(tables["best"])})
+    for fut in pending:
+        figs.update(fut.result())
     if animation:
         from .animation import record_runs
 

@@ -141,6 +141,30 @@ def check_pose(x, geom: Puu3Geometry = DEFAULT_GEOMETRY) -> float:
     return cond
 
 
+def first_bad_pose(xs, geom: Puu3Geometry = DEFAULT_GEOMETRY):
+    """Index of the first row of ``xs`` (N x 3 positions, W frame) that :func:`check_pose` refuses,
+    and its WorkspaceError; (None, None) if every pose is fine. Vectorized: the scalar check runs
+    only on rows within a 1% margin of a limit, so the answer is the scalar check's."""
+    xs = np.asarray(xs, dtype=float).reshape(-1, 3)
+    h = xs[:, None, :2] - geom.rho * geom.u[None, :, :2]  # N x 3 legs x 2
+    s2 = geom.l**2 - np.sum(h**2, axis=2)
+    s_min = geom.l * math.sin(math.radians(geom.min_leg_elevation_deg))
+    near = np.any(s2 < 1.01 * s_min**2, axis=1) | ~np.all(np.isfinite(xs), axis=1)
+    ok = ~near
+    J = np.empty((len(xs), 3, 3))
+    J[:, :, :2] = -h / np.sqrt(np.where(ok[:, None], s2, 1.0))[:, :, None]
+    J[:, :, 2] = 1.0
+    cond = np.full(len(xs), np.inf)
+    cond[ok] = np.linalg.cond(J[ok])
+    flagged = np.flatnonzero(near | ~np.isfinite(cond) | (cond > 0.99 * geom.max_condition))
+    for i in flagged:
+        try:
+            check_pose(xs[i], geom)
+        except WorkspaceError as err:
+            return int(i), err
+    return None, None
+
+
 def forward_kinematics(q, geom: Puu3Geometry = DEFAULT_GEOMETRY, newton_steps: int = 0) -> np.ndarray:
     """Platform position x_W from slider displacements q [m]: intersection of three spheres.
 

@@ -1,6 +1,6 @@
 """Build the diagram of a scenario: robot, sensors, controller, reference, wrench, observer, loggers.
 
-reference (C++ TrajectorySource of x_d sampled at t_k) -> ImpedanceController <- sensors <- plant;
+reference (C++ TrajectorySource) -> ImpedanceController <- sensors <- plant;
 controller -> plant actuation; WrenchSource -> plant applied spatial forces; the robot's health
 observer. Every logged signal is sampled at the controller period Ts by a VectorLogSink from
 LogVectorOutput; the plant's state is logged too, for validation signals after the run. Between
@@ -12,11 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from ..robots.base import RobotHandles
 from ..systems.impedance_controller import ImpedanceController
-from ..systems.reference_source import sampled_reference_source
 from ..systems.wrench_source import WrenchSource, step_wrench
 from .resolve import ResolvedScenario, resolve
 
@@ -33,6 +32,11 @@ class DiagramHandles:
     wrench: WrenchSource
     reference: object
     loggers: dict = field(default_factory=dict)
+
+
+def reference_source(trajectory) -> TrajectorySource:
+    """A TrajectorySource that holds the end value after the trajectory ends."""
+    return TrajectorySource(trajectory, output_derivative_order=0, zero_derivatives_beyond_limits=True)
 
 
 def build_diagram(scenario, meshcat=None) -> DiagramHandles:
@@ -55,23 +59,19 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     handles = robot.add_plant(builder, s.plant_config, prefix)
     plant = handles.plant
     q_port, q_dot_port = robot.add_sensors(builder, handles, prefix)
-    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
-        r.law, s.controller.actuation_delay_samples, r.sample_lead))
+    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(r.law, s.controller.actuation_delay_samples))
     builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
-    ref = builder.AddNamedSystem(prefix + "reference", sampled_reference_source(
-        r.reference, Ts, r.end_time, r.sample_lead))
+    ref = builder.AddNamedSystem(prefix + "reference", reference_source(r.reference))
     builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
     if r.law.derivative == "measured_velocity":
-        ref_dot = builder.AddNamedSystem(prefix + "reference_dot", sampled_reference_source(
-            r.reference.derivative(1), Ts, r.end_time, r.sample_lead))
+        ref_dot = builder.AddNamedSystem(prefix + "reference_dot", reference_source(r.reference.derivative(1)))
         builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
         builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
     builder.Connect(ctrl.GetOutputPort("actuation"), handles.actuation_input_port)
     w = s.wrench
     body, p_BoBq_B = robot.wrench_point(handles)
     times, wrenches = step_wrench(w.force_W, w.torque_W, w.t_start)
-    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(
-        plant, body, times, wrenches, p_BoBq_B, plant_step=r.plant_step, switch_lead=r.sample_lead))
+    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, body, times, wrenches, p_BoBq_B))
     if not r.wrench_is_zero:  # an unconnected port applies no force, at no cost
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     observer = robot.add_health_observer(builder, handles, s.health, prefix)
@@ -82,11 +82,7 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     loggers = {
         "q": LogVectorOutput(q_port, builder, Ts),
         "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
-        "xd": LogVectorOutput(ctrl.GetOutputPort("x_desired_sampled"), builder, Ts),
-        "x": LogVectorOutput(ctrl.GetOutputPort("x_measured"), builder, Ts),
-        "e": LogVectorOutput(ctrl.GetOutputPort("error"), builder, Ts),
-        "edot": LogVectorOutput(ctrl.GetOutputPort("error_dot"), builder, Ts),
-        "efrac": LogVectorOutput(ctrl.GetOutputPort("error_frac"), builder, Ts),
+        "diagnostics": LogVectorOutput(ctrl.GetOutputPort("diagnostics"), builder, Ts),  # xd, x, e, edot, efrac
         "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
         "state": LogVectorOutput(plant.get_state_output_port(), builder, Ts),
     }

@@ -13,7 +13,6 @@ from ..core.errors import ConfigError
 from ..core.fractional import HISTORY_STARTS
 from ..core.impedance import ImpedanceGains, check_law, make_gains
 from ..robots.base import Robot
-from ..systems.impedance_controller import sample_lead_for
 from .reference import reference_trajectory
 from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite
 
@@ -52,8 +51,7 @@ class ResolvedScenario:
 
     ``robot``: the Robot; ``gains``: world-frame gains; ``law``: the pure control law;
     ``reference``: x_d(t) as a PiecewisePolynomial (W frame); ``plant_step``: the plant's step h
-    [s] (0 for a continuous plant); ``sample_lead``: how long before t_k the controller samples;
-    ``end_time`` [s]; ``n_samples``: samples logged, at t_k = k Ts for k = 0 .. end_time/Ts.
+    [s] (0 for a continuous plant); ``end_time`` [s]; ``n_samples``: samples logged, at t_k = k Ts for k = 0 .. end_time/Ts.
     """
 
     scenario: Scenario
@@ -62,7 +60,6 @@ class ResolvedScenario:
     law: ImpedanceControlLaw
     reference: object
     plant_step: float
-    sample_lead: float
     end_time: float
     n_samples: int
 
@@ -150,5 +147,5 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
         robot.check_reference(reference, np.arange(0.0, T + gains.Ts / 2, gains.Ts))
     law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start)
     return ResolvedScenario(scenario=scenario, robot=robot, gains=gains, law=law, reference=reference,
-                            plant_step=h, sample_lead=sample_lead_for(h), end_time=T,
+                            plant_step=h, end_time=T,
                             n_samples=int(round(T / gains.Ts)) + 1)

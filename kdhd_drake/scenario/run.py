@@ -13,8 +13,10 @@ from .diagram import DiagramHandles, build_diagram
 from .resolve import ResolvedScenario, resolve
 from .schema import Scenario
 
-# The controller's logged signals; the others (q, state) come from the plant at t_k.
-CONTROLLER_SIGNALS = ("tau", "xd", "x", "e", "edot", "efrac")
+# Signals set by updates at t_k (the controller's; its "diagnostics" port stacks the five below,
+# and the wrench); q and the state come from the plant at t_k.
+CONTROLLER_SIGNALS = ("tau", "diagnostics", "wrench")
+DIAGNOSTIC_SIGNALS = ("xd", "x", "e", "edot", "efrac")
 
 
 @dataclass(eq=False)
@@ -99,17 +101,19 @@ def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     Ts, n = r.Ts, r.n_samples
     simulator.Initialize()
     try:
-        # One sample more than needed, so that a controller whose update runs at t_k itself (a
-        # continuous plant) is logged at t_{k+1}; the half sample keeps that publish inside the run.
+        # One sample more, so that the controller's sample of the end time is logged (at the next
+        # sample); the half sample keeps that publish inside the run whatever the round-off.
         simulator.AdvanceTo(r.end_time + 1.5 * Ts)
     except RuntimeError as err:
         raise SimulationHealthError(f"scenario {r.scenario.name!r}: {err}") from None
     logs = {k: _log(lg, context) for k, lg in handles.loggers.items()}
-    # A logger's publish at t_k runs before the updates at t_k: it sees the controller's sample k
-    # when that ran at t_k - lead (lead > 0), and only at t_{k+1} when it ran at t_k (lead = 0).
-    shift = 1 if r.sample_lead == 0 else 0
-    rows = lambda k: logs[k][1][(shift if k in CONTROLLER_SIGNALS else 0):][:n]  # noqa: E731
-    data = {k: rows(k) for k in CONTROLLER_SIGNALS + ("q",)}
+    # A logger's publish at t_k runs before the updates at t_k: the plant's state logged at t_k is
+    # q(t_k), and what the controller and the wrench source set at t_k is logged at t_{k+1}.
+    rows = lambda k: logs[k][1][(1 if k in CONTROLLER_SIGNALS else 0):][:n]  # noqa: E731
+    data = {"tau": rows("tau"), "q": rows("q")}
+    nx = r.robot.num_x
+    diag = rows("diagnostics")
+    data.update({name: diag[:, j * nx:(j + 1) * nx] for j, name in enumerate(DIAGNOSTIC_SIGNALS)})
     # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
     data["F"] = rows("wrench")[:, [0, 1, 2, 5][:r.robot.num_x]]
     assert all(len(v) == n for v in data.values()), {k: len(v) for k, v in data.items()}

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
@@ -13,81 +11,71 @@ from ..core.errors import ConfigError, SimulationHealthError, WorkspaceError
 DIAGNOSTICS = ("x_desired_sampled", "x_measured", "error", "error_dot", "error_frac")
 
 
-def sample_lead_for(plant_step: float) -> float:
-    """How long before t_k the controller samples [s]: half a plant step for a discrete plant (its
-    state already holds q(t_k) then), 0 for a continuous plant (time_step = 0)."""
-    return 0.5 * plant_step if plant_step > 0 else 0.0
-
-
 class ImpedanceController(LeafSystem):
     """Discrete impedance controller with a zero-order-hold output, every output from its state.
 
     Input ports: ``q_measured`` (num_q), ``x_desired`` (num_x, W frame); with the
     ``measured_velocity`` derivative also ``q_dot_measured`` and ``x_desired_dot``.
-    Output ports (each a discrete-state group, evaluated by Drake without calling Python):
-    ``actuation`` (num_q, the effort on the plant), and the last sample's ``x_desired_sampled``,
-    ``x_measured``, ``error``, ``error_dot``, ``error_frac`` (num_x each, W frame).
+    Output ports from state (evaluated by Drake without calling Python): ``actuation`` (num_q, the
+    effort on the plant) and ``diagnostics`` (5 num_x: the last sample's x_d, x, e, e^(1),
+    e^(alpha), W frame, in the order of :data:`DIAGNOSTICS`). The same five, one port each
+    (``x_desired_sampled``, ``x_measured``, ``error``, ``error_dot``, ``error_frac``), are sliced
+    from that state in Python when evaluated (for a user's own diagram; a logger of
+    ``diagnostics`` costs no Python).
 
-    Timing (the same for every law): sample k reads q(t_k) and x_d(t_k), t_k = k Ts, and its effort
-    tau_k acts on the plant on [t_k + m Ts, t_{k+1} + m Ts), m = ``actuation_delay_samples``: an
-    ideal sampler and zero-order hold. The update of sample k runs at t_k - ``sample_lead``
-    (sample 0 at initialization). With a discrete plant of step h, ``sample_lead = h/2``
-    (:func:`sample_lead_for`): the plant's step that ends at t_k has already run, so its state holds
-    q(t_k), and tau_k is in this system's state before the plant's step from t_k reads it. With a
-    continuous plant, ``sample_lead = 0``. The ``x_desired`` input must then hold x_d(t_k) at
-    t_k - sample_lead: :func:`~kdhd_drake.systems.reference_source.sampled_reference_source` makes
-    such a source from any trajectory.
+    Timing (the same for every law and both plant kinds): sample k reads q(t_k) and x_d(t_k),
+    t_k = k Ts, and its effort tau_k acts on the plant on [t_k + m Ts, t_{k+1} + m Ts), m =
+    ``actuation_delay_samples``: an ideal sampler and zero-order hold. The sample is a periodic
+    *unrestricted* update at t_k: Drake's Simulator handles the unrestricted updates due at a time
+    before the discrete ones, so a discrete plant's step from t_k (a discrete update at t_k) reads
+    tau_k from this system's state, and a continuous plant integrates from t_k with it; both read
+    q(t_k) before it changes. A logger's periodic publish at t_k runs before the updates at t_k, so
+    it sees the sample of t_{k-1}.
 
     Discrete state: the error history ((n + 1) x num_x, newest first; it also serves the backward
     difference), the efforts not yet applied (m x num_q, newest first), the applied effort, and
     the diagnostics.
     """
 
-    def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, sample_lead: float = 0.0):
+    def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0):
         super().__init__()
         if isinstance(actuation_delay_samples, bool) or not isinstance(actuation_delay_samples, int) \
                 or actuation_delay_samples < 0:
             raise ConfigError("actuation_delay_samples", actuation_delay_samples, "an integer >= 0")
         Ts = law.gains.Ts
-        if not (isinstance(sample_lead, (int, float)) and math.isfinite(sample_lead) and 0 <= sample_lead < Ts):
-            raise ConfigError("sample_lead", sample_lead, f"a time in [0, Ts = {Ts:g}) s")
         self._law = law
         nq, nx = law.kinematics.num_q, law.kinematics.num_x
         self._nq, self._nx = nq, nx
         self._delay = actuation_delay_samples
-        self._Ts, self._lead = Ts, float(sample_lead)
+        self._Ts = Ts
         rows, _ = law.history_shape
         self._history = self.DeclareDiscreteState(rows * nx)
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None
         self._actuation = self.DeclareDiscreteState(nq)
-        self._diag = [self.DeclareDiscreteState(nx) for _ in DIAGNOSTICS]
+        self._diag = self.DeclareDiscreteState(len(DIAGNOSTICS) * nx)
         self._q_port = self.DeclareVectorInputPort("q_measured", nq)
         self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
         if self._use_velocity:
             self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
             self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", nx)
-        self.DeclareInitializationDiscreteUpdateEvent(lambda c, s: self._sample(c, s, started=False))
-        self.DeclarePeriodicDiscreteUpdateEvent(Ts, Ts - self._lead, lambda c, s: self._sample(c, s, started=True))
+        self._started = self.DeclareDiscreteState(1)  # 0 before the first sample, then 1
+        self.DeclarePeriodicUnrestrictedUpdateEvent(Ts, 0.0, self._sample)
         self.DeclareStateOutputPort("actuation", self._actuation)
-        for name, group in zip(DIAGNOSTICS, self._diag):
-            self.DeclareStateOutputPort(name, group)
+        self.DeclareStateOutputPort("diagnostics", self._diag)
+        for k, name in enumerate(DIAGNOSTICS):
+            self.DeclareVectorOutputPort(
+                name, nx, lambda c, o, k=k: o.SetFromVector(c.get_discrete_state(self._diag).value()[k * nx:(k + 1) * nx]),
+                prerequisites_of_calc={self.discrete_state_ticket(self._diag)})
 
     @property
     def law(self) -> ImpedanceControlLaw:
         return self._law
 
-    @property
-    def sample_lead(self) -> float:
-        """How long before each sample instant t_k the update runs [s]."""
-        return self._lead
-
-    def sample_time(self, context) -> float:
-        """t_k of the sample whose update runs at the context's time."""
-        return round((context.get_time() + self._lead) / self._Ts) * self._Ts
-
-    def _sample(self, context, discrete_state, started: bool):
+    def _sample(self, context, state):
         law = self._law
+        discrete_state = state.get_mutable_discrete_state()
+        started = context.get_discrete_state(self._started).value()[0] > 0
         rows, nx = law.history_shape
         history = context.get_discrete_state(self._history).value().reshape(rows, nx)
         q_dot = x_d_dot = None
@@ -99,7 +87,7 @@ class ImpedanceController(LeafSystem):
         try:
             history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
         except WorkspaceError as err:
-            raise SimulationHealthError(f"at t = {self.sample_time(context):.4f} s the measured joint positions "
+            raise SimulationHealthError(f"at t = {context.get_time():.4f} s the measured joint positions "
                                         f"{np.round(q, 6).tolist()} give no valid pose: {err}") from None
         discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         applied = out.tau
@@ -109,6 +97,7 @@ class ImpedanceController(LeafSystem):
             discrete_state.get_mutable_vector(self._pending).SetFromVector(
                 np.concatenate([out.tau, pending[:-self._nq]]))
         discrete_state.get_mutable_vector(self._actuation).SetFromVector(applied)
-        for group, value in zip(self._diag, (x_d, out.x, out.e, out.e_dot, out.e_frac)):
-            discrete_state.get_mutable_vector(group).SetFromVector(value)
+        discrete_state.get_mutable_vector(self._diag).SetFromVector(
+            np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac]))
+        discrete_state.get_mutable_vector(self._started).SetFromVector([1.0])
         return EventStatus.Succeeded()

@@ -90,3 +90,22 @@ def test_gravity_effort_by_virtual_work_finite_differences():
     # At the centre every slider carries a third of everything plus its own share.
     tau = gravity_effort([0, 0, -0.35])
     assert np.sum(tau) == pytest.approx(9.81 * G.total_moving_mass, rel=1e-12)
+
+
+def test_vectorized_pose_check_finds_what_the_scalar_check_finds():
+    # A line from the centre out past the reach of leg 1, through near-singular poses.
+    from kdhd_drake.core.puu3_kinematics import first_bad_pose
+
+    xs = np.column_stack([np.linspace(0.0, 0.35, 701), np.zeros(701), np.full(701, -0.35)])
+    first = next(i for i, x in enumerate(xs) if _refused(x))
+    i, err = first_bad_pose(xs)
+    assert i == first and isinstance(err, WorkspaceError)
+    assert first_bad_pose(GRID) == (None, None)
+
+
+def _refused(x):
+    try:
+        check_pose(x)
+    except WorkspaceError:
+        return True
+    return False

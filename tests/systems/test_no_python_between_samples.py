@@ -33,10 +33,9 @@ def test_plant_steps_between_samples_call_no_python(scenario):
     h.resolved.robot.set_start(h.robot, h.robot.plant.GetMyMutableContextFromRoot(ctx), scenario.trajectory.start_W)
     simulator.Initialize()
     Ts, step = scenario.controller.Ts, scenario.plant_config.time_step
-    lead = h.controller.sample_lead
-    # Samples 2 and 3 update at 2 Ts - lead and 3 Ts - lead; between them 5 plant steps, a logger
-    # publish at 2 Ts, and a wrench held in state (case B's force is on).
-    t_from, t_to = 2 * Ts - lead + 0.1 * step, 3 * Ts - lead - 0.1 * step
+    # Samples 2 and 3 run at 2 Ts and 3 Ts; between them 4 plant steps and a wrench held in state
+    # (case B's force is on).
+    t_from, t_to = 2 * Ts + 0.1 * step, 3 * Ts - 0.1 * step
     quiet = _python_calls_while_advancing(simulator, t_from, t_to)
     assert quiet == [], quiet[:5]
     assert ctx.get_time() == pytest.approx(t_to)

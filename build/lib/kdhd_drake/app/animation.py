@@ -12,8 +12,8 @@ from pathlib import Path
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
-from .outputs import atomic_write_text
 from ..robots.puu3 import add_3puu
+from .outputs import atomic_write_text
 
 SPACING_M = 1.0  # the robots' bases are this far apart along x (left to right in the default view)
 FRAME_RATE_HZ = 50.0

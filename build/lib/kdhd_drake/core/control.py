@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .fractional import GLDifferentiator, HISTORY_STARTS, backward_difference
+from .fractional import HISTORY_STARTS, GLDifferentiator, backward_difference
 from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
 from .puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
 

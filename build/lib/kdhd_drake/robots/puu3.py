@@ -19,7 +19,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ..core.control import Puu3Kinematics
 from ..core.errors import ConfigError, WorkspaceError
-from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, inverse_kinematics, lower_u_angles
+from ..core.puu3_kinematics import (DEFAULT_GEOMETRY, Puu3Geometry, check_pose, first_bad_pose, inverse_kinematics,
+                                    lower_u_angles)
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors
 from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles
@@ -240,11 +241,10 @@ class Puu3Robot(Robot):
         """The workspace check at every sample and at the reference's breakpoints."""
         end = trajectory.end_time()
         times = np.union1d(times, [b for b in trajectory.get_segment_times() if b <= times[-1] + 1e-12])
-        for t in times:
-            try:
-                check_pose(trajectory.value(min(t, end)).ravel(), self.geometry)
-            except WorkspaceError as err:
-                raise WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}") from None
+        xs = trajectory.vector_values(np.minimum(times, end)).T
+        i, err = first_bad_pose(xs, self.geometry)
+        if err is not None:
+            raise WorkspaceError(f"reference trajectory at t = {times[i]:.4g} s: {err}") from None
 
     def signal_spec(self):
         return {name: [(c, unit) for c in comps] for name, (comps, unit) in SIGNALS.items()}

@@ -23,14 +23,12 @@ class WrenchSource(LeafSystem):
     the force acts at ``p_BoBq_B``, a point of the body frame) and ``wrench_W`` (6: force then
     torque, for logging).
 
-    The value changes by events, not by a callback at every plant step. With a discrete plant of
-    step h, the plant's step from t reads the wrench of time t, so a switch at t_i is made at the
-    first plant step at or after t_i, ``switch_lead`` (h/2) before it; with a continuous plant
-    (``plant_step = 0``) at t_i itself.
+    The value changes by unrestricted-update events at the t_i, not by a callback at every plant
+    step; Drake handles them before a discrete plant's step at the same time, so the step from
+    t >= t_i applies the new wrench. A logger's publish at t_i runs before them and sees the old one.
     """
 
-    def __init__(self, plant, body, times, wrenches_W, p_BoBq_B=(0.0, 0.0, 0.0), plant_step: float = 0.0,
-                 switch_lead: float = 0.0):
+    def __init__(self, plant, body, times, wrenches_W, p_BoBq_B=(0.0, 0.0, 0.0)):
         super().__init__()
         times = [float(t) for t in times]
         if any(not math.isfinite(t) or t < 0 for t in times) or any(b <= a for a, b in zip(times, times[1:])):
@@ -49,28 +47,20 @@ class WrenchSource(LeafSystem):
         self.DeclareInitializationUnrestrictedUpdateEvent(lambda c, s: self._switch(s, self._value(first)))
         for i, t in enumerate(times):
             if t > 0.0:
-                if plant_step > 0:
-                    n = math.ceil(t / plant_step - 1e-9)
-                    t_event = n * plant_step - switch_lead
-                else:
-                    t_event = t
-                self.DeclarePeriodicUnrestrictedUpdateEvent(
-                    _ONCE, t_event, lambda c, s, i=i: self._switch(s, self._values[i]))
+                self.DeclarePeriodicUnrestrictedUpdateEvent(_ONCE, t, lambda c, s, i=i: self._switch(s, self._values[i]))
 
     @classmethod
-    def sampled(cls, plant, body, wrench_fn, period: float, p_BoBq_B=(0.0, 0.0, 0.0), plant_step: float = 0.0,
-                switch_lead: float = 0.0) -> "WrenchSource":
-        """A wrench ``wrench_fn(t) -> (F_W, torque_W)`` sampled every ``period`` [s] (a multiple of
-        the plant step) and held: one Python call per period, e.g. a sinusoidal push at the
-        controller's Ts. The value of t_j = j period acts from t_j on."""
-        self = cls(plant, body, [0.0], [wrench_fn(0.0)], p_BoBq_B, plant_step, switch_lead)
-        self._fn, self._period = wrench_fn, float(period)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period, period - switch_lead, self._sample_fn)
+    def sampled(cls, plant, body, wrench_fn, period: float, p_BoBq_B=(0.0, 0.0, 0.0)) -> "WrenchSource":
+        """A wrench ``wrench_fn(t) -> (F_W, torque_W)`` sampled every ``period`` [s] and held: one
+        Python call per period, e.g. a sinusoidal push at the controller's Ts. The value of
+        t_j = j period acts from t_j on."""
+        self = cls(plant, body, [0.0], [wrench_fn(0.0)], p_BoBq_B)
+        self._fn = wrench_fn
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, period, self._sample_fn)
         return self
 
     def _sample_fn(self, context, state):
-        t = round((context.get_time() + 0.5 * self._period) / self._period) * self._period  # the t_j ahead
-        F, T = self._fn(t)
+        F, T = self._fn(context.get_time())
         return self._switch(state, np.concatenate([np.asarray(F, dtype=float), np.asarray(T, dtype=float)]))
 
     def wrench(self, t: float) -> np.ndarray:
