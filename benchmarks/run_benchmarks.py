@@ -1,71 +1,125 @@
 """Benchmarks (run by hand or `make bench`; not part of the test suite).
 
-Prints a Markdown table of:
-1. one case A run (7 s, comparison I, KDHD, t_ramp 0.5 s) at plant steps 2.5, 1 and 0.5 ms: wall time,
-   real-time factor, largest closure error, and the case B steady-state error (KDHDc) at that step;
-2. the controller's cost per update (the pure law, and the Drake system inside a run) for n = 10, 100, 1000;
-3. the whole `reproduce` wall time (skip with --no-reproduce).
+Prints Markdown tables of:
+1. the Python callbacks Drake makes in one 7 s case A run, and how many fall on plant steps that
+   are not controller samples (the target is 0);
+2. one case A run (7 s, comparison I, KDHD, t_ramp 0.5 s) at plant steps 2.5, 1 and 0.5 ms: wall
+   time of ``simulate`` (resolve, build and run) and of the run alone, real-time factor, largest
+   closure error, and the case B steady-state error (KDHDc) at that step;
+3. the controller's cost per update (the pure law) and a 2 s run for n = 10, 100, 1000;
+4. the whole `reproduce` wall time (skip with --no-reproduce).
+Each time is the best of several runs (the machine is shared; the spread is reported).
 """
 
 import argparse
 import os
 import platform
+import sys
 import tempfile
 import time
 import timeit
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 
 def _best_of(fn, repeat=3):
-    best = float("inf")
-    out = None
+    times, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        times.append(time.perf_counter() - t0)
+    return min(times), max(times), out
+
+
+def python_callbacks():
+    """(callbacks by function, plant steps, callbacks at instants that are neither a sample nor a check)."""
+    from pydrake.systems.analysis import Simulator
+
+    from kdhd_drake.scenario import cases
+    from kdhd_drake.scenario.diagram import build_diagram
+
+    s = cases.case_a("I", "KDHD", 0.5)
+    h = build_diagram(s)
+    sim = Simulator(h.diagram)
+    ctx = sim.get_mutable_context()
+    h.resolved.robot.set_start(h.robot, h.robot.plant.GetMyMutableContextFromRoot(ctx), s.trajectory.start_W)
+    sim.Initialize()
+    here = sys._getframe()
+    counts, off_sample = Counter(), []
+    Ts, check = s.controller.Ts, s.health.check_period
+
+    def profile(frame, event, arg):
+        if event == "call" and frame.f_back is here:  # a call from C++ (AdvanceTo) into Python
+            counts[frame.f_code.co_name] += 1
+            t = ctx.get_time()
+            if min(abs(t / Ts - round(t / Ts)), abs(t / check - round(t / check))) > 1e-6:
+                off_sample.append((t, frame.f_code.co_name))
+
+    end = s.end_time
+    sys.setprofile(profile)
+    try:
+        sim.AdvanceTo(end)
+    finally:
+        sys.setprofile(None)
+    steps = int(round(s.end_time / s.plant_config.time_step))
+    return counts, steps, off_sample
 
 
 def plant_steps():
-    from kdhd_drake import cases
-    from kdhd_drake.simulation import gains_of, simulate
+    from kdhd_drake.scenario import cases
+    from kdhd_drake.scenario.diagram import build_diagram
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.run import make_simulator, simulate
 
     rows = []
     for h in (0.0025, 0.001, 0.0005):
         s = cases.case_a("I", "KDHD", 0.5, time_step=h)
-        wall, sig = _best_of(lambda: simulate(s))
-        b = cases.with_changes(cases.case_b("KDHDc"), plant__time_step=h)
+        simulate(s)  # warm-up
+        wall, worst, sig = _best_of(lambda: simulate(s), repeat=5)
+        r = resolve(s)
+
+        def run_only():
+            sim = make_simulator(build_diagram(r))
+            sim.Initialize()
+            t0 = time.perf_counter()
+            sim.AdvanceTo(s.end_time)
+            return time.perf_counter() - t0
+
+        advance = min(run_only() for _ in range(3))
+        b = cases.case_b("KDHDc")
+        b.plant_config.time_step = h
         sb = simulate(b)
-        expected = np.linalg.solve(gains_of(b.controller).static_stiffness, b.wrench.force_W)
+        expected = sb.resolved.static_displacement()
         ss_err = np.max(np.abs((sb["x"][-1] - sb["xd"][-1]) / expected - 1))
-        rows.append((h, wall, s.end_time / wall, float(np.max(sig["closure"])), float(np.max(sig["rotation"])), ss_err))
+        rows.append((h, wall, worst, advance, s.end_time / wall, float(np.max(sig["closure"])),
+                     float(np.max(sig["rotation"])), ss_err))
     return rows
 
 
 def controller_cost():
-    from kdhd_drake import cases
-    from kdhd_drake.control import ImpedanceControlLaw, Puu3Kinematics
-    from kdhd_drake.kinematics import inverse_kinematics
-    from kdhd_drake.simulation import gains_of, simulate
+    from kdhd_drake.core.puu3_kinematics import inverse_kinematics
+    from kdhd_drake.scenario import cases
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.run import simulate
 
     rows = []
     for n in (10, 100, 1000):
         s = cases.with_changes(cases.case_a("I", "KDHD", 0.5), controller__n=n, duration=2.0)
-        law = ImpedanceControlLaw(gains_of(s.controller), Puu3Kinematics())
+        law = resolve(s).law
         hist = np.zeros(law.history_shape)
         q = inverse_kinematics([0.01, 0.02, -0.34])
         xd = np.array([0.0, 0.0, -0.35])
         number = 2000
         per = min(timeit.repeat(lambda: law.step(hist, True, q, xd), number=number, repeat=3)) / number
-        wall, _ = _best_of(lambda: simulate(s), repeat=2)
+        wall, _, _ = _best_of(lambda: simulate(s), repeat=3)
         rows.append((n, per * 1e6, wall))
     return rows
 
 
 def reproduce_time():
-    from kdhd_drake.reproduce import reproduce
+    from kdhd_drake.app.reproduce import reproduce
 
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
@@ -77,13 +131,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-reproduce", action="store_true")
     args = ap.parse_args(argv)
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
-    print(f"Machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, drake "
-          f"{__import__('importlib.metadata').metadata.version('drake')}\n")
-    print("| plant step | wall time, 7 s case A | real-time factor | max closure error | max platform rotation | case B steady-state error (KDHDc) |")
-    print("|---|---|---|---|---|---|")
-    for h, wall, rtf, closure, rot, ss in plant_steps():
-        print(f"| {h * 1e3:g} ms | {wall:.2f} s | {rtf:.1f}x | {closure:.2e} m | {rot:.2e} rad | {ss:.1e} (relative) |")
+    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
+               platform.processor())
+    from importlib.metadata import version
+
+    print(f"Machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, drake {version('drake')}\n")
+    counts, steps, off = python_callbacks()
+    print("| Python callbacks from Drake in a 7 s case A run | count |\n|---|---|")
+    for name, c in counts.most_common():
+        print(f"| `{name}` | {c} |")
+    print(f"| plant steps | {steps} |\n| callbacks on plant steps that are not samples or checks | {len(off)} |\n")
+    print("| plant step | `simulate` wall (best; worst) | run alone | real-time factor | max closure error | "
+          "max platform rotation | case B steady-state error (KDHDc) |")
+    print("|---|---|---|---|---|---|---|")
+    for h, wall, worst, adv, rtf, closure, rot, ss in plant_steps():
+        print(f"| {h * 1e3:g} ms | {wall:.2f} s ({worst:.2f} s) | {adv:.2f} s | {rtf:.1f}x | {closure:.2e} m | {rot:.2e} rad "
+              f"| {ss:.1e} (relative) |")
     print("\n| filter memory n | pure law per update | 2 s closed-loop run (wall) |")
     print("|---|---|---|")
     for n, per_us, wall in controller_cost():

@@ -18,8 +18,6 @@ TABLE3 = {
     ("III", "KDHD", 1.0): [13.69, 10.84, 20.09, 160.68, 3.2, 3.4, 4.5, 1.6, 1.7, 2.8, 0.1110, 0.1205, 0.1270],
 }
 
-TABLE3_ROWS = [dict(zip(TABLE3_COLUMNS, v)) for v in TABLE3.values()]
-
 # Section 5.2: average variation of KDHD with respect to KD over the six cases [%].
 CLAIMS = {"IAE": -25.0, "max motor force": -17.6, "maximum error": -3.4, "settling time": -25.8,
           "total effort": +24.7}

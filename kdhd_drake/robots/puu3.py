@@ -55,10 +55,6 @@ class Puu3Handles(RobotHandles):
                                   for c in (geom.r * geom.u[i], geom.r * geom.u[i] + L * geom.t[i])])
         return p_leg, p_plat
 
-    @property
-    def gravity_W(self) -> np.ndarray:
-        return GRAVITY_W if self.config.gravity else np.zeros(3)
-
 
 def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfig] = None,
              config: Optional[PlantConfig] = None, geom: Puu3Geometry = DEFAULT_GEOMETRY,

@@ -87,6 +87,38 @@ def _check_vector(value, name, unit):
         raise ConfigError(name, value, f"three coordinates [{unit}], W frame")
 
 
+# Accuracies of CENIC that mean something here: at 1e-2 .. 1e-4 the error control is inactive at
+# Ts = 5 ms (the results do not change); from 1e-6 on they converge (README, benchmarks/convergence.py).
+MAX_MEANINGFUL_ACCURACY = 1e-5
+
+
+def _check_continuous(sim, Ts: float) -> None:
+    """A continuous plant (time_step = 0) with loop closures needs Drake's error-controlled CENIC."""
+    if sim.integration_scheme != "cenic":
+        raise ConfigError("simulator_config.integration_scheme", sim.integration_scheme,
+                          "'cenic' for a continuous plant (plant_config.time_step = 0): the loop-closure "
+                          "constraints of a continuous plant need it")
+    if not sim.use_error_control:
+        raise ConfigError("simulator_config.use_error_control", sim.use_error_control, "true with cenic")
+    if not 0 < sim.accuracy <= MAX_MEANINGFUL_ACCURACY:
+        raise ConfigError("simulator_config.accuracy", sim.accuracy,
+                          f"an accuracy in (0, {MAX_MEANINGFUL_ACCURACY:g}]: larger ones leave the error control "
+                          "inactive at this Ts (1e-6 to 1e-8 converge)")
+    if not 0 < sim.max_step_size <= Ts * (1 + 1e-12):
+        raise ConfigError("simulator_config.max_step_size", sim.max_step_size,
+                          f"a maximum step in (0, controller.Ts = {Ts:g}] s")
+
+
+def refined(scenario: Scenario) -> Scenario:
+    """The same scenario with half the plant step (discrete plant), or a ten times tighter
+    accuracy (continuous plant under CENIC): the second run of an extrapolation."""
+    from .schema import with_changes
+
+    if scenario.plant_config.time_step > 0:
+        return with_changes(scenario, {"plant_config.time_step": scenario.plant_config.time_step / 2})
+    return with_changes(scenario, {"simulator_config.accuracy": scenario.simulator_config.accuracy / 10})
+
+
 def make_robot(scenario: Scenario) -> Robot:
     """The Robot of ``scenario.robot`` (its model loaded and checked)."""
     if scenario.robot == "puu3":
@@ -134,11 +166,13 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     robot = make_robot(scenario)
     gains = controller_gains(c, robot.num_x)
     h = pc.time_step
-    if not h > 0:
-        raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0")
-    if h > gains.Ts * (1 + 1e-12):
+    if not h >= 0:
+        raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0, or 0 for a continuous plant")
+    if h == 0:
+        _check_continuous(scenario.simulator_config, gains.Ts)
+    if h > 0 and h > gains.Ts * (1 + 1e-12):
         raise ConfigError("plant_config.time_step", h, f"a step no larger than controller.Ts = {gains.Ts} s")
-    ratio = gains.Ts / h
+    ratio = gains.Ts / h if h > 0 else 1.0
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise ConfigError("plant_config.time_step", h, f"a step that divides controller.Ts = {gains.Ts} s")
     reference = reference_trajectory(scenario.trajectory, robot.num_x)

@@ -85,6 +85,17 @@ def _log(logger, context):
     return log.sample_times(), log.data().T
 
 
+def make_simulator(handles: DiagramHandles) -> Simulator:
+    """A Simulator of a built scenario diagram, with the scenario's SimulatorConfig applied (Drake's
+    ApplySimulatorConfig; CENIC for a continuous plant) and the robot at its start pose, at rest."""
+    r = handles.resolved
+    simulator = Simulator(handles.diagram)
+    ApplySimulatorConfig(r.scenario.simulator_config, simulator)
+    plant_context = handles.robot.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    r.robot.set_start(handles.robot, plant_context, r.reference.value(0.0).ravel())
+    return simulator
+
+
 def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     """Run ``scenario`` (a Scenario or ResolvedScenario) from its start pose at rest; return its
     signals from 0 to its end time.
@@ -93,11 +104,8 @@ def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     """
     handles = handles or build_diagram(scenario)
     r = handles.resolved
-    simulator = Simulator(handles.diagram)
-    ApplySimulatorConfig(r.scenario.simulator_config, simulator)
+    simulator = make_simulator(handles)
     context = simulator.get_mutable_context()
-    plant_context = handles.robot.plant.GetMyMutableContextFromRoot(context)
-    r.robot.set_start(handles.robot, plant_context, r.reference.value(0.0).ravel())
     Ts, n = r.Ts, r.n_samples
     simulator.Initialize()
     try:

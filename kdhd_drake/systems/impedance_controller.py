@@ -45,9 +45,8 @@ class ImpedanceController(LeafSystem):
         Ts = law.gains.Ts
         self._law = law
         nq, nx = law.kinematics.num_q, law.kinematics.num_x
-        self._nq, self._nx = nq, nx
+        self._nq = nq
         self._delay = actuation_delay_samples
-        self._Ts = Ts
         rows, _ = law.history_shape
         self._history = self.DeclareDiscreteState(rows * nx)
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None

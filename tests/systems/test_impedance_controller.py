@@ -3,7 +3,6 @@
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
 
 from kdhd_drake.core.control import ImpedanceControlLaw, Puu3Kinematics
 from kdhd_drake.core.errors import ConfigError
@@ -11,14 +10,21 @@ from kdhd_drake.robots.puu3 import set_platform_position
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.diagram import build_diagram
 from kdhd_drake.scenario.resolve import controller_gains as gains_of
-from kdhd_drake.scenario.run import simulate
+from kdhd_drake.scenario.run import make_simulator, simulate
 from kdhd_drake.systems.impedance_controller import ImpedanceController
 
 
+# The two plant kinds: SAP's discrete 1 ms step, and a continuous plant integrated by CENIC.
+CENIC = {"plant_config.time_step": 0.0, "simulator_config.integration_scheme": "cenic",
+         "simulator_config.accuracy": 1e-6, "simulator_config.max_step_size": 0.005}
+PLANTS = {"discrete": {}, "cenic": CENIC}
+
+
+@pytest.mark.parametrize("plant", list(PLANTS))
 @pytest.mark.parametrize("law", ["KD", "KDHD", "KDHDc"])
-def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law):
+def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law, plant):
     # Independent path: feed the logged q(t_k), x_d(t_k) to a fresh pure-NumPy law sample by sample.
-    s = cases.with_changes(cases.case_a("II", law, 0.5), duration=1.0)
+    s = cases.with_changes(cases.case_a("II", law, 0.5), PLANTS[plant], duration=1.0)
     sig = simulate(s)
     replay = ImpedanceControlLaw(gains_of(s.controller), Puu3Kinematics())
     history = np.zeros(replay.history_shape)
@@ -29,28 +35,29 @@ def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law):
     assert np.max(np.abs(sig["tau"])) > 5.0  # the run really moved
 
 
-def _first_motion_time(delay):
+def _first_motion_time(delay, plant="discrete"):
     # A step error at t = 0: the reference starts 1 cm away from the platform.
-    s = cases.with_changes(cases.case_a("I", "KD", 0.5), controller__actuation_delay_samples=delay,
+    s = cases.with_changes(cases.case_a("I", "KD", 0.5), PLANTS[plant], controller__actuation_delay_samples=delay,
                            duration=0.05)
     h = build_diagram(s)
-    sim = Simulator(h.diagram)
+    sim = make_simulator(h)  # the scenario's SimulatorConfig (CENIC for the continuous plant)
     ctx = sim.get_mutable_context()
     plant_ctx = h.robot.plant.GetMyMutableContextFromRoot(ctx)
     set_platform_position(h.robot, plant_ctx, np.array(s.trajectory.start_W) + [0.0, 0.0, -0.01])
     sim.Initialize()
-    dt = s.plant_config.time_step
-    for step in range(1, 40):
+    dt = s.plant_config.time_step or 1e-4  # the plant's step; for a continuous plant, a 0.1 ms probe
+    for step in range(1, 200):
         sim.AdvanceTo(step * dt)
         if np.max(np.abs(h.robot.plant.GetVelocities(plant_ctx))) > 1e-6:  # not round-off
-            return (step - 1) * dt  # the effort acted during the step that ended here
+            return (step - 1) * dt  # the effort acted during the step (or probe interval) that ended here
     return None
 
 
-def test_effort_of_sample_k_acts_from_t_k_and_delay_shifts_it_by_whole_samples():
-    assert _first_motion_time(0) == pytest.approx(0.0)
-    assert _first_motion_time(1) == pytest.approx(0.005)
-    assert _first_motion_time(2) == pytest.approx(0.010)
+@pytest.mark.parametrize("plant", list(PLANTS))
+def test_effort_of_sample_k_acts_from_t_k_and_delay_shifts_it_by_whole_samples(plant):
+    assert _first_motion_time(0, plant) == pytest.approx(0.0)
+    assert _first_motion_time(1, plant) == pytest.approx(0.005)
+    assert _first_motion_time(2, plant) == pytest.approx(0.010)
 
 
 def test_bad_delay_is_rejected():
