@@ -118,12 +118,12 @@ def controller_cost():
     return rows
 
 
-def reproduce_time():
+def reproduce_time(extrapolate=True):
     from kdhd_drake.app.reproduce import reproduce
 
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        reproduce(Path(d) / "results", progress=False)
+        reproduce(Path(d) / "results", progress=False, extrapolate=extrapolate)
         return time.perf_counter() - t0
 
 
@@ -152,7 +152,8 @@ def main(argv=None):
     for n, per_us, wall in controller_cost():
         print(f"| {n} | {per_us:.0f} µs | {wall:.2f} s |")
     if not args.no_reproduce:
-        print(f"\nWhole `kdhd-drake reproduce` (62 runs, figures, report, animation): {reproduce_time():.1f} s wall")
+        print(f"\nWhole `kdhd-drake reproduce` (74 runs, figures, report, animation): {reproduce_time():.1f} s wall; "
+              f"with `--no-extrapolate` (62 runs): {reproduce_time(False):.1f} s")
 
 
 if __name__ == "__main__":

@@ -24,3 +24,21 @@ def test_case_examples_run(tmp_path, name, args, capsys):
     _load(name)["main"](["--out", str(tmp_path), *args])
     assert list(tmp_path.glob("*.png"))
     assert "analytic" in capsys.readouterr().out
+
+
+def test_readme_serial_robot_snippet_runs():
+    # The README's code, with the shipped SCARA for "/path/my_arm.sdf": it must build a diagram.
+    import re
+
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    text = (EXAMPLES.parent / "README.md").read_text()
+    code = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "SerialRobot(" in b)
+    code = code.replace('"/path/my_arm.sdf"', '"scara.sdf"').replace('end_effector_frame="tool"',
+                                                                     'end_effector_frame="tool_frame"')
+    ns = {}
+    exec(code, ns)
+    src = ns["builder"].AddSystem(ConstantVectorSource([0.45, 0.25, 0.05, 0.3]))
+    ns["builder"].Connect(src.get_output_port(), ns["ctrl"].GetInputPort("x_desired"))
+    diagram = ns["builder"].Build()
+    assert diagram.GetSystems()
