@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..core.extrapolation import richardson_first_order
 from ..core.metrics import TABLE3_COLUMNS, table3_metrics
 from ..core.paper import TABLE3
-from ..core.extrapolation import richardson_first_order
 from ..core.table3 import differences, group_summary
 from ..scenario import cases
 from ..scenario.resolve import refined

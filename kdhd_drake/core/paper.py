@@ -1,6 +1,5 @@
 """The paper's published numbers (Table 3 and the averaged claims of Section 5.2), for comparison."""
 
-from .metrics import TABLE3_COLUMNS
 
 # (comparison, law, t_ramp_s) -> the 13 values of TABLE3_COLUMNS, in Table 3 units.
 TABLE3 = {

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import SCENARIOS
 
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError
@@ -17,8 +18,6 @@ from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
 from kdhd_drake.scenario.schema import load_scenario, with_changes
-
-from conftest import SCENARIOS
 
 
 def _first_second_of_case_a(h):

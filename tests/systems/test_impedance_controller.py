@@ -13,7 +13,6 @@ from kdhd_drake.scenario.resolve import controller_gains as gains_of
 from kdhd_drake.scenario.run import make_simulator, simulate
 from kdhd_drake.systems.impedance_controller import ImpedanceController
 
-
 # The two plant kinds: SAP's discrete 1 ms step, and a continuous plant integrated by CENIC.
 CENIC = {"plant_config.time_step": 0.0, "simulator_config.integration_scheme": "cenic",
          "simulator_config.accuracy": 1e-6, "simulator_config.max_step_size": 0.005}
