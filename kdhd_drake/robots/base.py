@@ -38,6 +38,30 @@ class RobotHandles:
         return self.plant.get_actuation_input_port(self.model_instance)
 
 
+def set_joint_damping(plant, actuated_joints, friction) -> None:
+    """Drake's joint damping from a FrictionConfig, before Finalize: ``actuated_viscous`` (one
+    value or one per actuated joint) on ``actuated_joints``, ``passive_viscous`` on every other
+    joint with degrees of freedom."""
+    if friction is None:
+        return
+    viscous = np.asarray(friction.actuated_viscous or [0.0], dtype=float)
+    viscous = np.broadcast_to(viscous, (len(actuated_joints),)) if viscous.size == 1 else viscous
+    actuated = {int(j.index()) for j in actuated_joints}
+    for j, c in zip(actuated_joints, viscous):
+        if c > 0:
+            j.set_default_damping(float(c))
+    if friction.passive_viscous > 0:
+        from pydrake.multibody.tree import JointIndex
+
+        for i in range(plant.num_joints()):
+            j = plant.get_joint(JointIndex(i))
+            if int(j.index()) not in actuated and j.num_velocities() > 0:
+                if j.num_velocities() == 1:
+                    j.set_default_damping(float(friction.passive_viscous))
+                else:
+                    j.set_default_damping([float(friction.passive_viscous)] * j.num_velocities())
+
+
 class Robot(ABC):
     """One robot the scenario layer can simulate: everything its diagram needs to know.
 
@@ -53,8 +77,9 @@ class Robot(ABC):
         return self.kinematics.num_x
 
     @abstractmethod
-    def add_plant(self, builder, plant_config, prefix: str = "") -> RobotHandles:
-        """Add the finalized plant (Drake's ``MultibodyPlantConfig`` applied) and a SceneGraph."""
+    def add_plant(self, builder, plant_config, prefix: str = "", friction=None) -> RobotHandles:
+        """Add the finalized plant (Drake's ``MultibodyPlantConfig`` applied) and a SceneGraph;
+        ``friction`` (a FrictionConfig) sets the joints' viscous damping."""
 
     @abstractmethod
     def add_sensors(self, builder, handles: RobotHandles, prefix: str = ""):

@@ -22,7 +22,7 @@ from ..core.errors import ConfigError, WorkspaceError
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles
+from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
 from .puu3_model import LEG_INERTIA_MODELS, PERPENDICULARITY_ARM, sdf_path
 
 
@@ -58,11 +58,12 @@ class Puu3Handles(RobotHandles):
 
 def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfig] = None,
              config: Optional[PlantConfig] = None, geom: Puu3Geometry = DEFAULT_GEOMETRY,
-             prefix: str = "") -> Puu3Handles:
+             prefix: str = "", friction=None) -> Puu3Handles:
     """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``.
 
     ``plant_config``: Drake's MultibodyPlantConfig (default :func:`default_plant_config`).
     ``prefix`` starts the names of the plant and SceneGraph systems (for several robots in one builder).
+    ``friction`` (a FrictionConfig): viscous damping of the sliders and of the universal joints.
     """
     config = config or PlantConfig()
     plant_config = plant_config or default_plant_config()
@@ -84,6 +85,7 @@ def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfi
         # leg-fixed axis b_i is the leg frame's y; platform-fixed first axis is t_i.
         ids.append(plant.AddDistanceConstraint(legs[i], [0.0, L, geom.l], platform,
                                                geom.r * geom.u[i] + L * geom.t[i], math.sqrt(2.0) * L))
+    set_joint_damping(plant, [plant.GetJointByName(f"slider_{k}_joint", instance) for k in (1, 2, 3)], friction)
     plant.Finalize()
     return Puu3Handles(
         plant=plant, scene_graph=scene_graph, model_instance=instance, platform=platform,
@@ -215,8 +217,8 @@ class Puu3Robot(Robot):
         self.geometry = geometry
         self.kinematics = Puu3Kinematics(geometry, GRAVITY_W if self.config.gravity else np.zeros(3))
 
-    def add_plant(self, builder, plant_config, prefix=""):
-        return add_3puu(builder, plant_config, self.config, self.geometry, prefix)
+    def add_plant(self, builder, plant_config, prefix="", friction=None):
+        return add_3puu(builder, plant_config, self.config, self.geometry, prefix, friction)
 
     def add_sensors(self, builder, handles, prefix=""):
         sensors = add_slider_sensors(builder, handles, prefix + "sensors")

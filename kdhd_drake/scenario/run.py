@@ -59,8 +59,13 @@ class Signals:
 
     @property
     def spec(self) -> dict:
-        """{signal: [(component, unit), ...]} of this run's robot."""
-        return self.resolved.robot.signal_spec()
+        """{signal: [(component, unit), ...]} of this run's robot; with a sensor or actuator model
+        also ``q_used`` (the joint positions the law used) and ``tau_cmd`` (the commanded effort;
+        ``tau`` is the applied one)."""
+        spec = self.resolved.robot.signal_spec()
+        if self.resolved.hardware:
+            spec["q_used"], spec["tau_cmd"] = spec["q"], spec["tau"]
+        return spec
 
     @property
     def joint_units(self):
@@ -122,6 +127,8 @@ def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     nx = r.robot.num_x
     diag = rows("diagnostics")
     data.update({name: diag[:, j * nx:(j + 1) * nx] for j, name in enumerate(DIAGNOSTIC_SIGNALS)})
+    nq, j0 = r.law.kinematics.num_q, len(DIAGNOSTIC_SIGNALS) * nx
+    data["q_used"], data["tau_cmd"] = diag[:, j0:j0 + nq], diag[:, j0 + nq:j0 + 2 * nq]
     # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
     data["F"] = rows("wrench")[:, [0, 1, 2, 5][:r.robot.num_x]]
     assert all(len(v) == n for v in data.values()), {k: len(v) for k, v in data.items()}

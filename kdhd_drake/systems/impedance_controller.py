@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from ..core.control import ImpedanceControlLaw
 from ..core.errors import ConfigError, SimulationHealthError, WorkspaceError
+from ..core.hardware import ActuatorLimits, EncoderModel
 
+# The "diagnostics" output, in order: num_x each, then num_q each.
 DIAGNOSTICS = ("x_desired_sampled", "x_measured", "error", "error_dot", "error_frac")
+JOINT_DIAGNOSTICS = ("q_used", "effort_commanded")
 
 
 class ImpedanceController(LeafSystem):
@@ -17,49 +22,68 @@ class ImpedanceController(LeafSystem):
     Input ports: ``q_measured`` (num_q), ``x_desired`` (num_x, W frame); with the
     ``measured_velocity`` derivative also ``q_dot_measured`` and ``x_desired_dot``.
     Output ports from state (evaluated by Drake without calling Python): ``actuation`` (num_q, the
-    effort on the plant) and ``diagnostics`` (5 num_x: the last sample's x_d, x, e, e^(1),
-    e^(alpha), W frame, in the order of :data:`DIAGNOSTICS`). The same five, one port each
+    effort on the plant) and ``diagnostics`` (the last sample's x_d, x, e, e^(1), e^(alpha), W
+    frame, num_x each, in the order of :data:`DIAGNOSTICS`; then the joint positions the law used
+    and the effort it commanded, num_q each). The first five, one port each
     (``x_desired_sampled``, ``x_measured``, ``error``, ``error_dot``, ``error_frac``), are sliced
     from that state in Python when evaluated (for a user's own diagram; a logger of
     ``diagnostics`` costs no Python).
 
     Timing (the same for every law and both plant kinds): sample k reads q(t_k) and x_d(t_k),
-    t_k = k Ts, and its effort tau_k acts on the plant on [t_k + m Ts, t_{k+1} + m Ts), m =
-    ``actuation_delay_samples``: an ideal sampler and zero-order hold. The sample is a periodic
-    *unrestricted* update at t_k: Drake's Simulator handles the unrestricted updates due at a time
-    before the discrete ones, so a discrete plant's step from t_k (a discrete update at t_k) reads
-    tau_k from this system's state, and a continuous plant integrates from t_k with it; both read
-    q(t_k) before it changes. A logger's periodic publish at t_k runs before the updates at t_k, so
-    it sees the sample of t_{k-1}.
+    t_k = k Ts, and its effort tau_k acts on the plant on [t_k + m Ts + d, t_{k+1} + m Ts + d), m =
+    ``actuation_delay_samples``, d = ``computation_delay`` in [0, Ts): an ideal sampler and
+    zero-order hold. The sample is a periodic *unrestricted* update at t_k: Drake's Simulator
+    handles the unrestricted updates due at a time before the discrete ones, so a discrete plant's
+    step from t_k (a discrete update at t_k) reads tau_k from this system's state, and a continuous
+    plant integrates from t_k with it; both read q(t_k) before it changes. With d > 0 a second
+    update at t_k + d moves tau_k to the output. A logger's periodic publish at t_k runs before the
+    updates at t_k, so it sees the sample of t_{k-1}.
+
+    Hardware (off by default, then bit for bit the ideal controller): ``encoder`` turns the true
+    q(t_k) into what an encoder reports (counts, noise, filter); ``actuators`` limits the effort
+    (force, slew rate) before it is applied.
 
     Discrete state: the error history ((n + 1) x num_x, newest first; it also serves the backward
-    difference), the efforts not yet applied (m x num_q, newest first), the applied effort, and
-    the diagnostics.
+    difference), the efforts not yet applied (m x num_q, newest first), the applied effort, the
+    diagnostics, and, when used, the encoder filter's state, the last limited effort and the
+    effort waiting for its computation delay.
     """
 
-    def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0):
+    def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, computation_delay: float = 0.0,
+                 encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None):
         super().__init__()
         if isinstance(actuation_delay_samples, bool) or not isinstance(actuation_delay_samples, int) \
                 or actuation_delay_samples < 0:
             raise ConfigError("actuation_delay_samples", actuation_delay_samples, "an integer >= 0")
         Ts = law.gains.Ts
+        if not (isinstance(computation_delay, (int, float)) and math.isfinite(computation_delay)
+                and 0 <= computation_delay < Ts):
+            raise ConfigError("computation_delay", computation_delay, f"a delay in [0, Ts = {Ts:g}) s")
         self._law = law
         nq, nx = law.kinematics.num_q, law.kinematics.num_x
         self._nq = nq
         self._delay = actuation_delay_samples
+        self._Ts = Ts
+        self._encoder = None if encoder is None or encoder.ideal else encoder
+        self._actuators = None if actuators is None or actuators.ideal else actuators
         rows, _ = law.history_shape
         self._history = self.DeclareDiscreteState(rows * nx)
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None
         self._actuation = self.DeclareDiscreteState(nq)
-        self._diag = self.DeclareDiscreteState(len(DIAGNOSTICS) * nx)
+        self._diag = self.DeclareDiscreteState(len(DIAGNOSTICS) * nx + len(JOINT_DIAGNOSTICS) * nq)
+        self._started = self.DeclareDiscreteState(1)  # 0 before the first sample, then 1
+        self._filtered = self.DeclareDiscreteState(nq) if self._encoder is not None else None
+        self._limited = self.DeclareDiscreteState(nq) if self._actuators is not None else None
+        self._ready = self.DeclareDiscreteState(nq) if computation_delay > 0 else None
         self._q_port = self.DeclareVectorInputPort("q_measured", nq)
         self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
         if self._use_velocity:
             self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
             self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", nx)
-        self._started = self.DeclareDiscreteState(1)  # 0 before the first sample, then 1
         self.DeclarePeriodicUnrestrictedUpdateEvent(Ts, 0.0, self._sample)
+        if self._ready is not None:
+            self.DeclarePeriodicUnrestrictedUpdateEvent(Ts, computation_delay, self._apply_ready)
         self.DeclareStateOutputPort("actuation", self._actuation)
         self.DeclareStateOutputPort("diagnostics", self._diag)
         for k, name in enumerate(DIAGNOSTICS):
@@ -73,15 +97,20 @@ class ImpedanceController(LeafSystem):
 
     def _sample(self, context, state):
         law = self._law
+        rows, nx = law.history_shape
         discrete_state = state.get_mutable_discrete_state()
         started = context.get_discrete_state(self._started).value()[0] > 0
-        rows, nx = law.history_shape
         history = context.get_discrete_state(self._history).value().reshape(rows, nx)
         q_dot = x_d_dot = None
         if self._use_velocity:
             q_dot = self._qdot_port.Eval(context)
             x_d_dot = self._xddot_port.Eval(context)
         q = self._q_port.Eval(context)
+        if self._encoder is not None:
+            k = round(context.get_time() / self._Ts)
+            q = self._encoder.filter(self._encoder.measure(q, k), context.get_discrete_state(self._filtered).value(),
+                                     started)
+            discrete_state.get_mutable_vector(self._filtered).SetFromVector(q)
         x_d = self._xd_port.Eval(context)
         try:
             history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
@@ -90,13 +119,23 @@ class ImpedanceController(LeafSystem):
                                         f"{np.round(q, 6).tolist()} give no valid pose: {err}") from None
         discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         applied = out.tau
+        if self._actuators is not None:
+            previous = context.get_discrete_state(self._limited).value() if started else np.zeros(self._nq)
+            applied = self._actuators.apply(out.tau, previous)
+            discrete_state.get_mutable_vector(self._limited).SetFromVector(applied)
         if self._delay:
             pending = context.get_discrete_state(self._pending).value()
+            discrete_state.get_mutable_vector(self._pending).SetFromVector(np.concatenate([applied, pending[:-self._nq]]))
             applied = pending[(self._delay - 1) * self._nq:]  # tau_{k-m}
-            discrete_state.get_mutable_vector(self._pending).SetFromVector(
-                np.concatenate([out.tau, pending[:-self._nq]]))
-        discrete_state.get_mutable_vector(self._actuation).SetFromVector(applied)
+        target = self._ready if self._ready is not None else self._actuation
+        discrete_state.get_mutable_vector(target).SetFromVector(applied)
         discrete_state.get_mutable_vector(self._diag).SetFromVector(
-            np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac]))
+            np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac, q, out.tau]))
         discrete_state.get_mutable_vector(self._started).SetFromVector([1.0])
+        return EventStatus.Succeeded()
+
+    def _apply_ready(self, context, state):
+        """t_k + d: the effort of sample k reaches the plant."""
+        state.get_mutable_discrete_state().get_mutable_vector(self._actuation).SetFromVector(
+            context.get_discrete_state(self._ready).value())
         return EventStatus.Succeeded()

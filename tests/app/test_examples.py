@@ -42,3 +42,14 @@ def test_readme_serial_robot_snippet_runs():
     ns["builder"].Connect(src.get_output_port(), ns["ctrl"].GetInputPort("x_desired"))
     diagram = ns["builder"].Build()
     assert diagram.GetSystems()
+
+
+def test_hardware_study_runs_and_keeps_the_force_limit(tmp_path):
+    rows = _load("hardware_study.py")["main"](["--out", str(tmp_path), "--duration", "1.0", "--jobs", "2"])
+    for name in ("hardware_study.csv", "hardware_study.md", "hardware_delay.png", "hardware_noise.png",
+                 "hardware_force_limit.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    limited = [r for r in rows if r[0].startswith("force limit")]
+    assert len(limited) == 2 and all(max(r[2:5]) <= 30.0 + 1e-9 for r in limited)
+    ideal_kd = next(r for r in rows if r[0] == "ideal" and r[1] == "KD")
+    assert max(ideal_kd[2:5]) > 30.0  # the limit is below KD's peak, so it bites

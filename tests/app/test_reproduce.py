@@ -54,8 +54,25 @@ def test_every_output_is_written(results):
     for png in results.glob("*.png"):
         assert f"]({png.name})" in report, f"{png.name} not embedded in report.md"
     assert not list(results.parent.glob(".results.partial-*"))
-    # Every run's scenario, as it ran (62 unique runs).
-    assert len(list((results / "scenarios").glob("*.yaml"))) == 62
+    # Every run's scenario, as it ran: 62 unique runs, and Table 3 again at half the plant step.
+    assert len(list((results / "scenarios").glob("*.yaml"))) == 62 + 12
+
+
+def test_extrapolated_table3_sits_beside_todays(results):
+    today = {(r["comparison"], r["law"], r["t_ramp_s"]): r for r in _table(results / "table3.csv")}
+    limit = _table(results / "table3_extrapolated.csv")
+    assert len(limit) == 12
+    for r in limit:
+        t = today[(r["comparison"], r["law"], r["t_ramp_s"])]
+        for c in TABLE3_COLUMNS:
+            a, m, err = float(t[c]), float(r[c]), float(r[c + "_error"])
+            if c.startswith("ts_"):  # a threshold crossing: the h/2 value and its spread
+                assert abs(a - m) == pytest.approx(err, abs=1e-12)
+            else:  # m = 2 m(h/2) - m(h) and err = |m(h/2) - m(h)|, so |m(h) - m| = 2 err
+                assert abs(a - m) == pytest.approx(2 * err, rel=1e-9, abs=1e-12)
+        # The plant's error is of one sign: the limit is above today's effort (SAP loses energy).
+        assert float(r["E_tot_N2s"]) > float(t["E_tot_N2s"])
+    assert "## Discretisation error of the plant" in (results / "report.md").read_text()
 
 
 def test_paper_as_written_is_within_the_targets(results):

@@ -38,7 +38,9 @@ BAD = [
     ("controller: {law: PID, comparison: I}", ConfigError, "controller.law = 'PID'"),
     ("plant_config: {time_step: 0.003}", ConfigError, "plant_config.time_step = 0.003: expected a step that divides"),
     ("plant_config: {time_step: 0.01}", ConfigError, "plant_config.time_step = 0.01: expected a step no larger"),
-    ("plant_config: {time_step: 0.0}", ConfigError, "plant_config.time_step = 0.0"),
+    ("plant_config: {time_step: -0.001}", ConfigError, "plant_config.time_step = -0.001"),
+    # time_step 0 is a continuous plant, which needs CENIC (tests/scenario/test_convergence.py).
+    ("plant_config: {time_step: 0.0}", ConfigError, "simulator_config.integration_scheme = 'runge_kutta3'"),
     ("plant: {leg_inertia: hollow_tube}", ConfigError, "plant.leg_inertia = 'hollow_tube'"),
     ("trajectory: {kind: constant, start_W: [0.5, 0.0, -0.35]}", WorkspaceError, "t = 0 s"),
     ("trajectory: {kind: trapezoid, start_W: [0.0, 0.0, -0.35], displacement_W: [0.3, 0.0, 0.0], t_ramp: 1.0}",

@@ -35,10 +35,15 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run one scenario YAML and write signals.csv, metrics.json and a plot")
     r.add_argument("scenario", help="scenario YAML file (see scenarios/)")
     r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--extrapolate", action="store_true",
+                   help="run twice (plant step h and h/2, or CENIC accuracy a and a/10) and report every metric "
+                        "extrapolated to the limit with its error estimate (in metrics.json)")
     rp = sub.add_parser("reproduce", help="reproduce the paper's case studies into a folder")
     rp.add_argument("--out", default="results", help="output folder (default: results)")
     rp.add_argument("--jobs", type=_positive_int, default=None, help="parallel runs (default: all cores)")
     rp.add_argument("--no-animation", action="store_true", help="skip the Meshcat recording case_a.html")
+    rp.add_argument("--no-extrapolate", action="store_true",
+                    help="skip Table 3 at half the plant step and its extrapolation to the limit (12 runs fewer)")
     wm = sub.add_parser("write-model", help="write models/*.sdf from the geometry constants")
     wm.add_argument("--out", default=None, help="folder (default: the package's models/)")
     return p
@@ -50,12 +55,12 @@ def main(argv=None) -> int:
         if args.command == "run":
             from .runner import run_scenario_file
 
-            out = run_scenario_file(args.scenario, args.out)
+            out = run_scenario_file(args.scenario, args.out, extrapolate=args.extrapolate)
             print(f"wrote {out}")
         elif args.command == "reproduce":
             from .reproduce import reproduce
 
-            reproduce(args.out, jobs=args.jobs, animation=not args.no_animation)
+            reproduce(args.out, jobs=args.jobs, animation=not args.no_animation, extrapolate=not args.no_extrapolate)
         elif args.command == "write-model":
             from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
 

@@ -77,7 +77,34 @@ def write_table3_md(out, tables, readings):
     atomic_write_text(out / "table3.md", "\n".join(parts))
 
 
-def write_report(out, tables, steady_rows, figs, readings):
+def _extrapolation_section(today, limit) -> list:
+    """How far Table 3 at the 1 ms plant step is from its limit h -> 0 (and the paper from both)."""
+    idx = {c: i for i, c in enumerate(TABLE3_COLUMNS)}
+    a = np.array([[r[c] for c in TABLE3_COLUMNS] for r in today])
+    m = np.array([[r[c] for c in TABLE3_COLUMNS] for r in limit])
+    err = np.array([[r[c + "_error"] for c in TABLE3_COLUMNS] for r in limit])
+    rel = (a - m) / np.abs(m) * 100.0
+    L = ["## Discretisation error of the plant: Table 3 at the limit of the plant step", "",
+         "The SAP plant's error is first order in its step h and of one sign, so each Table 3 run (paper as",
+         "written) is run again at h/2 = 0.5 ms and every metric extrapolated, m* = 2 m(h/2) - m(h), with the",
+         "error estimate |m(h/2) - m(h)| (`table3_extrapolated.csv`, columns `*_error`). Settling times are",
+         "threshold crossings: they keep m(h/2), and their spread |m(h/2) - m(h)| is reported instead.", "",
+         "| metric group | today (1 ms) - limit, mean | worst cell | mean error estimate of the limit |"
+         " paper - ours: today | paper - ours: limit |", "|---|---|---|---|---|---|"]
+    g_today, g_limit = group_summary(differences(today)), group_summary(differences(limit))
+    for g, cols in METRIC_GROUPS.items():
+        j = [idx[c] for c in cols]
+        kind = " (spread)" if cols[0].startswith("ts_") else ""
+        L.append(f"| {g}{kind} | {np.mean(rel[:, j]):+.2f}% | {rel[:, j].flat[np.argmax(np.abs(rel[:, j]))]:+.2f}% | "
+                 f"{np.mean(err[:, j] / np.abs(m[:, j])) * 100:.3f}% | {g_today[g]:.2f}% | {g_limit[g]:.2f}% |")
+    claims_today, claims_limit = kdhd_vs_kd(today), kdhd_vs_kd(limit)
+    L += ["", "The last two columns: mean absolute difference from the paper's Table 3 with today's numbers and",
+          "with the limit. KDHD vs KD, mean variation, today / at the limit: "
+          + "; ".join(f"{g} {claims_today[g]:+.1f}% / {claims_limit[g]:+.1f}%" for g in METRIC_GROUPS) + ".", ""]
+    return L
+
+
+def write_report(out, tables, steady_rows, figs, readings, extrapolated=None):
     write_table3_md(out, tables, readings)
     dw = differences(tables["as_written"])
     db = differences(tables["best"])
@@ -120,6 +147,8 @@ def write_report(out, tables, steady_rows, figs, readings):
           "actuation delay, which makes every other row worse, so the paper's KD t_ramp = 0.5 s rows were",
           "probably produced with a different actuation timing; the KDHD tau_1 column matches the largest",
           "positive tau_1 rather than max |tau_1|.", ""]
+    if extrapolated is not None:
+        L += _extrapolation_section(tables["as_written"], extrapolated)
     L += ["## Figures", ""]
     captions = [("fig01", "Figure 1: W_{1/2}(n)"), ("fig04", "Figure 4: case A, k = 1e3 N/m, external coordinates"),
                 ("fig05", "Figure 5: case A, k = 1e3 N/m, actuation forces"),

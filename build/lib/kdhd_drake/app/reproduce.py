@@ -18,10 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..core.extrapolation import richardson_first_order
 from ..core.metrics import TABLE3_COLUMNS, table3_metrics
 from ..core.paper import TABLE3
 from ..core.table3 import differences, group_summary
 from ..scenario import cases
+from ..scenario.resolve import refined
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
 from .readings import AS_WRITTEN, SENSITIVITY
 
@@ -111,10 +113,12 @@ def write_run_scenarios(folder: Path, results) -> None:
         atomic_write_text(folder / f"{sig.scenario.name}-{digest}.yaml", text)
 
 
-def table3_rows(reading, results):
+def table3_rows(reading, results, transform=None):
+    """The 12 rows of Table 3 under ``reading`` (its scenarios changed by ``transform``, if given)."""
     rows = []
     for (comp, law, t_ramp) in TABLE3:
         s = reading.scenario(comp, law, t_ramp)
+        s = transform(s) if transform else s
         sig = results[_run_key(s)]
         m = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], t_ramp, s.trajectory.t_stop,
                            tau1_reading=reading.tau1_kdhd if law == "KDHD" else "max_abs")
@@ -133,7 +137,7 @@ def _steady_rows(results, steady_specs):
     return rows
 
 
-def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
+def reproduce(out="results", jobs=None, animation=True, progress=True, extrapolate=True) -> Path:
     """Run everything and write it to ``out``; return the folder."""
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
@@ -145,7 +149,7 @@ def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
     stage.mkdir()
     t0 = time.perf_counter()
     try:
-        summary = _reproduce_into(stage, jobs, animation, progress)
+        summary = _reproduce_into(stage, jobs, animation, progress, extrapolate)
         summary["wall_time_s"] = time.perf_counter() - t0
         write_json(stage / "run.json", summary)
         atomic_write_text(stage / MARKER, "written by kdhd-drake reproduce\n")
@@ -165,23 +169,41 @@ def reproduce(out="results", jobs=None, animation=True, progress=True) -> Path:
     return out
 
 
-def _reproduce_into(stage: Path, jobs, animation, progress) -> dict:
+def extrapolated_table3(coarse_rows, fine_rows):
+    """Rows of Table 3 at the plant-step limit: each metric 2 m(h/2) - m(h) with the error
+    |m(h/2) - m(h)| (``<metric>_error``); settling times keep m(h/2) and report their spread."""
+    out = []
+    for a, b in zip(coarse_rows, fine_rows):
+        row = {k: a[k] for k in ("comparison", "law", "t_ramp_s")}
+        for c in TABLE3_COLUMNS:
+            if c.startswith("ts_"):
+                row[c], row[c + "_error"] = b[c], abs(b[c] - a[c])
+            else:
+                limit, err = richardson_first_order(a[c], b[c])
+                row[c], row[c + "_error"] = float(limit), float(err)
+        out.append(row)
+    return out
+
+
+def _reproduce_into(stage: Path, jobs, animation, progress, extrapolate=True) -> dict:
     from . import figures  # noqa: F401  (Matplotlib is loaded before the workers fork)
 
     case_a_runs = [r.scenario(c, law, tr) for r in SENSITIVITY for (c, law, tr) in TABLE3]
+    if extrapolate:  # Table 3 as written, again at half the plant step
+        case_a_runs += [refined(AS_WRITTEN.scenario(c, law, tr)) for (c, law, tr) in TABLE3]
     k1e4 = [cases.case_a("I", law, 0.5, 1e4) for law in LAWS_A]
     steady = [("B", "B", cases.case_b(law)) for law in LAWS_BC]
     steady += [("C", f, cases.case_c(law, f)) for f in cases.CASE_C_FORCES for law in LAWS_BC]
     pool = worker_pool(jobs)
     try:
         return _analyse(stage, pool, run_all(case_a_runs + k1e4 + [s for _, _, s in steady], jobs, progress, pool),
-                        k1e4, steady, animation)
+                        k1e4, steady, animation, extrapolate)
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
 
 
-def _analyse(stage: Path, pool, results, k1e4, steady, animation) -> dict:
+def _analyse(stage: Path, pool, results, k1e4, steady, animation, extrapolate) -> dict:
     """Tables, figures (in the pool's workers, while the tables are written here), report."""
     from . import figures
 
@@ -191,6 +213,12 @@ def _analyse(stage: Path, pool, results, k1e4, steady, animation) -> dict:
     header = ["comparison", "law", "t_ramp_s", *TABLE3_COLUMNS]
     for name, key in (("table3.csv", "as_written"), ("table3_best.csv", "best")):
         write_csv(stage / name, header, [[r[c] for c in header] for r in tables[key]])
+    extrapolated = None
+    if extrapolate:
+        fine = table3_rows(AS_WRITTEN, results, refined)
+        extrapolated = extrapolated_table3(tables["as_written"], fine)
+        ex_header = header + [c + "_error" for c in TABLE3_COLUMNS]
+        write_csv(stage / "table3_extrapolated.csv", ex_header, [[r[c] for c in ex_header] for r in extrapolated])
     steady_rows = _steady_rows(results, steady)
     write_csv(stage / "steady_state.csv",
               ["case", "law", "force_x_N", "force_y_N", "force_z_N", "axis", "displacement_mm", "expected_mm"],
@@ -217,7 +245,7 @@ def _analyse(stage: Path, pool, results, k1e4, steady, animation) -> dict:
 
     from .report import write_report
 
-    write_report(stage, tables, steady_rows, figs, SENSITIVITY)
+    write_report(stage, tables, steady_rows, figs, SENSITIVITY, extrapolated)
     diff_w, diff_b = differences(tables["as_written"]), differences(tables["best"])
     return {
         "runs": len(results),

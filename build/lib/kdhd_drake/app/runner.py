@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.extrapolation import extrapolate_metrics
 from ..core.metrics import integral_absolute_error, max_abs, table3_metrics, total_effort
+from ..scenario.resolve import refined
 from ..scenario.run import simulate
 from ..scenario.schema import dump_scenario, load_scenario
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
@@ -45,6 +47,43 @@ def run_metrics(sig) -> dict:
     return out
 
 
+def scalar_metrics(metrics: dict) -> dict:
+    """The numbers of :func:`run_metrics`, one name each: ``tau_max_N[0]``, ``table3.iae_x_mm_s``, ..."""
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            out.update({f"{key}.{k}": v for k, v in scalar_metrics(value).items()})
+        elif isinstance(value, list):
+            out.update({f"{key}[{i}]": float(v) for i, v in enumerate(value)})
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = float(value)
+    return out
+
+
+def is_threshold_metric(name: str) -> bool:
+    """Settling times: threshold crossings, reported with their spread rather than extrapolated."""
+    return name.rsplit(".", 1)[-1].startswith(("ts_", "ts3_"))
+
+
+def extrapolated_metrics(coarse_sig, fine_sig) -> dict:
+    """Every scalar metric of a run at h and at h/2 (or at two CENIC accuracies), extrapolated to
+    the limit with its error estimate (:func:`~kdhd_drake.core.extrapolation.extrapolate_metrics`)."""
+    a, b = scalar_metrics(run_metrics(coarse_sig)), scalar_metrics(run_metrics(fine_sig))
+    # Not metrics of the motion: the analytic value, and the closure diagnostics (second order in h).
+    skip = ("duration_s", "static_displacement_expected_mm", "max_closure_error_m", "max_platform_rotation_rad")
+    a = {k: v for k, v in a.items() if not k.startswith(skip)}
+    return extrapolate_metrics(a, b, threshold_metrics={k for k in a if is_threshold_metric(k)})
+
+
+def extrapolation_table(extrapolated: dict) -> str:
+    """A plain-text table of :func:`extrapolated_metrics`, one metric a line."""
+    lines = [f"{'metric':40s} {'h':>14s} {'h/2':>14s} {'limit':>14s} {'error':>10s}"]
+    for name, v in extrapolated.items():
+        mark = "" if v["extrapolated"] else "  (spread, not extrapolated)"
+        lines.append(f"{name:40s} {v['coarse']:14.6g} {v['fine']:14.6g} {v['limit']:14.6g} {v['error']:10.3g}{mark}")
+    return "\n".join(lines)
+
+
 def steady_state_summary(sig) -> str:
     """One line: the run's final displacement beside the analytic static one [mm]."""
     disp, expected = steady_state_displacement(sig)
@@ -52,21 +91,46 @@ def steady_state_summary(sig) -> str:
             f"analytic {np.round(expected * 1e3, 4)} mm")
 
 
-def write_run(sig, out_dir) -> Path:
+def write_run(sig, out_dir, fine_sig=None) -> Path:
     """Write a run's scenario (as it ran, every key: ``kdhd-drake run`` runs it again), signals,
-    metrics and plot into ``out_dir``."""
+    metrics and plot into ``out_dir``. With ``fine_sig`` (the same scenario at h/2), metrics.json
+    also holds every metric extrapolated to the limit with its error estimate."""
     from .plotting import plot_run
 
     out = ensure_writable_dir(out_dir)
     header, table = sig.columns()
+    metrics = run_metrics(sig)
+    if fine_sig is not None:
+        metrics["extrapolated"] = {
+            "method": "Richardson, first order in the plant step: 2 m(h/2) - m(h), error |m(h/2) - m(h)|"
+                      if sig.scenario.plant_config.time_step > 0 else
+                      "two CENIC accuracies a and a/10: the tighter run's value, error |m(a/10) - m(a)|",
+            "coarse": _run_label(sig.scenario), "fine": _run_label(fine_sig.scenario),
+            "metrics": extrapolated_metrics(sig, fine_sig)}
+        if sig.scenario.plant_config.time_step == 0:  # no order in the accuracy to extrapolate with
+            for v in metrics["extrapolated"]["metrics"].values():
+                v["limit"], v["extrapolated"] = v["fine"], False
     atomic_write_text(out / "scenario.yaml", dump_scenario(sig.scenario))
     write_csv(out / "signals.csv", header, table.tolist())
-    write_json(out / "metrics.json", run_metrics(sig))
+    write_json(out / "metrics.json", metrics)
     plot_run(sig, out / "plot.png")
     return out
 
 
-def run_scenario_file(path, out_dir) -> Path:
+def _run_label(s) -> str:
+    h = s.plant_config.time_step
+    return f"plant step {h:g} s" if h > 0 else f"cenic accuracy {s.simulator_config.accuracy:g}"
+
+
+def run_scenario_file(path, out_dir, extrapolate: bool = False) -> Path:
+    """``kdhd-drake run``: load, simulate (twice with ``extrapolate``: at h and h/2), write."""
     ensure_writable_dir(out_dir)  # fail before simulating if the folder is unusable
     scenario = load_scenario(path)
-    return write_run(simulate(scenario), out_dir)
+    sig = simulate(scenario)
+    fine = simulate(refined(scenario)) if extrapolate else None
+    out = write_run(sig, out_dir, fine)
+    if fine is not None:
+        import json
+
+        print(extrapolation_table(json.loads((out / "metrics.json").read_text())["extrapolated"]["metrics"]))
+    return out

@@ -134,10 +134,6 @@ class GLDifferentiator:
         self.history, estimate = self.step(self.history, sample)
         return estimate
 
-    def constant_gain(self) -> float:
-        """W_alpha(n) / Ts^alpha: the estimate's value for a unit constant (Section 2)."""
-        return float(np.sum(self.weights)) / self.Ts**self.alpha
-
 
 def backward_difference(history: np.ndarray, Ts: float) -> np.ndarray:
     """First derivative from the two newest samples: (x_k - x_{k-1}) / Ts (the GL filter of order 1)."""

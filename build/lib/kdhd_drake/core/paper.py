@@ -1,6 +1,5 @@
 """The paper's published numbers (Table 3 and the averaged claims of Section 5.2), for comparison."""
 
-from .metrics import TABLE3_COLUMNS
 
 # (comparison, law, t_ramp_s) -> the 13 values of TABLE3_COLUMNS, in Table 3 units.
 TABLE3 = {
@@ -17,8 +16,6 @@ TABLE3 = {
     ("III", "KD", 1.0): [18.18, 12.23, 23.99, 117.16, 3.2, 3.4, 4.9, 2.8, 2.9, 4.8, 0.1755, 0.1925, 0.2285],
     ("III", "KDHD", 1.0): [13.69, 10.84, 20.09, 160.68, 3.2, 3.4, 4.5, 1.6, 1.7, 2.8, 0.1110, 0.1205, 0.1270],
 }
-
-TABLE3_ROWS = [dict(zip(TABLE3_COLUMNS, v)) for v in TABLE3.values()]
 
 # Section 5.2: average variation of KDHD with respect to KD over the six cases [%].
 CLAIMS = {"IAE": -25.0, "max motor force": -17.6, "maximum error": -3.4, "settling time": -25.8,

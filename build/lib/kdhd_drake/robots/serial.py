@@ -20,7 +20,7 @@ from pydrake.systems.framework import DiagramBuilder
 from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles
+from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
 from .model_files import model_file
 
 COORDINATES = {"translation": ("x", "y", "z"), "schoenflies": ("x", "y", "z", "yaw")}
@@ -131,7 +131,7 @@ class SerialHandles(RobotHandles):
 
 
 def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, plant_config,
-                     gravity: bool, prefix: str = "") -> SerialHandles:
+                     gravity: bool, prefix: str = "", friction=None) -> SerialHandles:
     """Add a serial robot (plant + SceneGraph, Drake's ``plant_config`` applied) from
     ``serial_config.model``; finalized. Its kinematics evaluate this plant in a context of their own."""
     if serial_config.coordinates not in COORDINATES:
@@ -142,6 +142,9 @@ def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, 
         scene_graph.set_name(prefix + "scene_graph")
     (instance,) = Parser(plant).AddModels(str(model_file(serial_config.model)))
     plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if gravity else np.zeros(3))
+    if friction is not None:
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        set_joint_damping(plant, [a.joint() for a in actuators], friction)
     plant.Finalize()
     try:
         frame = plant.GetFrameByName(serial_config.end_effector_frame, instance)
@@ -184,8 +187,8 @@ class SerialRobot(Robot):
         self._joints = [own.plant.get_joint_actuator(JointActuatorIndex(i)).joint()
                         for i in range(own.plant.num_actuators())]
 
-    def add_plant(self, builder, plant_config, prefix=""):
-        return add_serial_plant(builder, self.serial, plant_config, self.config.gravity, prefix)
+    def add_plant(self, builder, plant_config, prefix="", friction=None):
+        return add_serial_plant(builder, self.serial, plant_config, self.config.gravity, prefix, friction)
 
     def add_sensors(self, builder, handles, prefix=""):
         joints = [handles.plant.get_joint(j.index()) for j in self._joints]

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, MatrixGain, Saturation, TrajectorySource
 
 from ..robots.base import RobotHandles
 from ..systems.impedance_controller import ImpedanceController
@@ -39,6 +40,23 @@ def reference_source(trajectory) -> TrajectorySource:
     return TrajectorySource(trajectory, output_derivative_order=0, zero_derivatives_beyond_limits=True)
 
 
+def add_coulomb_friction(builder, q_dot_port, actuation_port, coulomb, velocity: float, prefix: str = ""):
+    """actuation - F_c sat(q_dot / v_s): Coulomb friction of the actuated joints, regularised over
+    |q_dot| < v_s, from Drake primitives (Gain, Saturation, Gain, Adder; no Python). Returns the
+    output port to connect to the plant's actuation input."""
+    n = len(coulomb)
+    slope = builder.AddNamedSystem(prefix + "friction_slope", Gain(-1.0 / velocity, n))
+    unit = builder.AddNamedSystem(prefix + "friction_sign", Saturation(-np.ones(n), np.ones(n)))
+    force = builder.AddNamedSystem(prefix + "friction_force", MatrixGain(np.diag(coulomb)))
+    total = builder.AddNamedSystem(prefix + "actuation_with_friction", Adder(2, n))
+    builder.Connect(q_dot_port, slope.get_input_port())
+    builder.Connect(slope.get_output_port(), unit.get_input_port())
+    builder.Connect(unit.get_output_port(), force.get_input_port())
+    builder.Connect(actuation_port, total.get_input_port(0))
+    builder.Connect(force.get_output_port(), total.get_input_port(1))
+    return total.get_output_port()
+
+
 def build_diagram(scenario, meshcat=None) -> DiagramHandles:
     """The diagram of ``scenario`` (a Scenario or a ResolvedScenario) with its loggers."""
     builder = DiagramBuilder()
@@ -56,10 +74,11 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     """
     r = resolve(scenario)
     s, robot, Ts = r.scenario, r.robot, r.Ts
-    handles = robot.add_plant(builder, s.plant_config, prefix)
+    handles = robot.add_plant(builder, s.plant_config, prefix, s.friction)
     plant = handles.plant
     q_port, q_dot_port = robot.add_sensors(builder, handles, prefix)
-    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(r.law, s.controller.actuation_delay_samples))
+    ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
+        r.law, s.controller.actuation_delay_samples, s.controller.computation_delay, r.encoder, r.actuators))
     builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
     ref = builder.AddNamedSystem(prefix + "reference", reference_source(r.reference))
     builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
@@ -67,7 +86,12 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         ref_dot = builder.AddNamedSystem(prefix + "reference_dot", reference_source(r.reference.derivative(1)))
         builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
         builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
-    builder.Connect(ctrl.GetOutputPort("actuation"), handles.actuation_input_port)
+    coulomb = np.broadcast_to(np.asarray(s.friction.actuated_coulomb or [0.0], dtype=float), (r.law.kinematics.num_q,))
+    if np.any(coulomb > 0):
+        builder.Connect(add_coulomb_friction(builder, q_dot_port, ctrl.GetOutputPort("actuation"), coulomb,
+                                             s.friction.coulomb_velocity, prefix), handles.actuation_input_port)
+    else:
+        builder.Connect(ctrl.GetOutputPort("actuation"), handles.actuation_input_port)
     w = s.wrench
     body, p_BoBq_B = robot.wrench_point(handles)
     times, wrenches = step_wrench(w.force_W, w.torque_W, w.t_start)

@@ -11,6 +11,7 @@ import numpy as np
 from ..core.control import DERIVATIVES, ImpedanceControlLaw
 from ..core.errors import ConfigError
 from ..core.fractional import HISTORY_STARTS
+from ..core.hardware import ActuatorLimits, EncoderModel, actuator_limits, encoder_model
 from ..core.impedance import ImpedanceGains, check_law, make_gains
 from ..robots.base import Robot
 from .reference import reference_trajectory
@@ -62,6 +63,13 @@ class ResolvedScenario:
     plant_step: float
     end_time: float
     n_samples: int
+    encoder: EncoderModel = None
+    actuators: ActuatorLimits = None
+
+    @property
+    def hardware(self) -> bool:
+        """True when a sensor or actuator model is on (the run then logs q_used and tau_cmd)."""
+        return not (self.encoder.ideal and self.actuators.ideal)
 
     @property
     def Ts(self) -> float:
@@ -85,6 +93,49 @@ class ResolvedScenario:
 def _check_vector(value, name, unit):
     if len(value) != 3:
         raise ConfigError(name, value, f"three coordinates [{unit}], W frame")
+
+
+# Accuracies of CENIC that mean something here: at 1e-2 .. 1e-4 the error control is inactive at
+# Ts = 5 ms (the results do not change); from 1e-6 on they converge (README, benchmarks/convergence.py).
+MAX_MEANINGFUL_ACCURACY = 1e-5
+
+
+def _check_continuous(sim, Ts: float) -> None:
+    """A continuous plant (time_step = 0) with loop closures needs Drake's error-controlled CENIC."""
+    if sim.integration_scheme != "cenic":
+        raise ConfigError("simulator_config.integration_scheme", sim.integration_scheme,
+                          "'cenic' for a continuous plant (plant_config.time_step = 0): the loop-closure "
+                          "constraints of a continuous plant need it")
+    if not sim.use_error_control:
+        raise ConfigError("simulator_config.use_error_control", sim.use_error_control, "true with cenic")
+    if not 0 < sim.accuracy <= MAX_MEANINGFUL_ACCURACY:
+        raise ConfigError("simulator_config.accuracy", sim.accuracy,
+                          f"an accuracy in (0, {MAX_MEANINGFUL_ACCURACY:g}]: larger ones leave the error control "
+                          "inactive at this Ts (1e-6 to 1e-8 converge)")
+    if not 0 < sim.max_step_size <= Ts * (1 + 1e-12):
+        raise ConfigError("simulator_config.max_step_size", sim.max_step_size,
+                          f"a maximum step in (0, controller.Ts = {Ts:g}] s")
+
+
+def refined(scenario: Scenario) -> Scenario:
+    """The same scenario with half the plant step (discrete plant), or a ten times tighter
+    accuracy (continuous plant under CENIC): the second run of an extrapolation."""
+    from .schema import with_changes
+
+    if scenario.plant_config.time_step > 0:
+        return with_changes(scenario, {"plant_config.time_step": scenario.plant_config.time_step / 2})
+    return with_changes(scenario, {"simulator_config.accuracy": scenario.simulator_config.accuracy / 10})
+
+
+def _check_friction(f, num_q: int) -> None:
+    from ..core.hardware import _per_joint
+
+    _per_joint(f.actuated_viscous, num_q, "friction.actuated_viscous", "N s/m or N m s/rad")
+    coulomb = _per_joint(f.actuated_coulomb, num_q, "friction.actuated_coulomb", "N or N m")
+    if not (isinstance(f.passive_viscous, (int, float)) and f.passive_viscous >= 0):
+        raise ConfigError("friction.passive_viscous", f.passive_viscous, "a damping >= 0 [N m s/rad]")
+    if np.any(coulomb > 0) and not f.coulomb_velocity > 0:
+        raise ConfigError("friction.coulomb_velocity", f.coulomb_velocity, "a regularisation velocity > 0 [m/s]")
 
 
 def make_robot(scenario: Scenario) -> Robot:
@@ -134,18 +185,30 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     robot = make_robot(scenario)
     gains = controller_gains(c, robot.num_x)
     h = pc.time_step
-    if not h > 0:
-        raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0")
-    if h > gains.Ts * (1 + 1e-12):
+    if not h >= 0:
+        raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0, or 0 for a continuous plant")
+    if h == 0:
+        _check_continuous(scenario.simulator_config, gains.Ts)
+    if h > 0 and h > gains.Ts * (1 + 1e-12):
         raise ConfigError("plant_config.time_step", h, f"a step no larger than controller.Ts = {gains.Ts} s")
-    ratio = gains.Ts / h
+    ratio = gains.Ts / h if h > 0 else 1.0
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise ConfigError("plant_config.time_step", h, f"a step that divides controller.Ts = {gains.Ts} s")
+    _check_friction(scenario.friction, robot.kinematics.num_q)
+    d = c.computation_delay
+    if not (isinstance(d, (int, float)) and 0 <= d < gains.Ts):
+        raise ConfigError("controller.computation_delay", d, f"a delay in [0, controller.Ts = {gains.Ts:g}) s")
+    if h > 0 and abs(d / h - round(d / h)) > 1e-9:
+        raise ConfigError("controller.computation_delay", d, f"a multiple of the plant step plant_config.time_step = {h:g} s")
     reference = reference_trajectory(scenario.trajectory, robot.num_x)
     T = scenario.end_time
     if check_reference:
         robot.check_reference(reference, np.arange(0.0, T + gains.Ts / 2, gains.Ts))
     law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start)
+    n_samples = int(round(T / gains.Ts)) + 1
+    sn, ac, nq = scenario.sensors, scenario.actuators, robot.kinematics.num_q
+    encoder = encoder_model(sn.resolution_m, sn.noise_sigma_m, sn.filter_time_constant_s, gains.Ts, sn.seed, nq,
+                            n_samples + 3)
+    actuators = actuator_limits(ac.force_limit_N, ac.slew_rate_limit_N_per_s, gains.Ts, nq)
     return ResolvedScenario(scenario=scenario, robot=robot, gains=gains, law=law, reference=reference,
-                            plant_step=h, end_time=T,
-                            n_samples=int(round(T / gains.Ts)) + 1)
+                            plant_step=h, end_time=T, n_samples=n_samples, encoder=encoder, actuators=actuators)

@@ -75,11 +75,13 @@ class ControllerConfig:
     Filter: order ``alpha``, memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s];
     ``derivative``: "backward_difference" (from the error history) or "measured_velocity";
     ``history_start``: "first_sample" or "zeros"; ``actuation_delay_samples``: whole samples of
-    extra delay between a sample and its effort.
+    extra delay between a sample and its effort; ``computation_delay`` [s]: a delay in [0, Ts), a
+    multiple of the plant step, between the sample and the moment its effort reaches the plant.
     """
 
     law: str = "KDHD"
     Ts: float = 0.005
+    computation_delay: float = 0.0
     n: int = 10
     alpha: float = 0.5
     derivative: str = "backward_difference"
@@ -126,6 +128,52 @@ class WrenchConfig:
 
 
 @dataclass
+class SensorsConfig:
+    """What the controller sees of the joint positions (all off by default: the true q).
+
+    ``resolution_m``: encoder resolution per actuated joint [m per count, rad per count for a
+    revolute joint] (one value for all, or none); ``noise_sigma_m``: white noise on each measured
+    position [m], drawn from ``seed``; ``filter_time_constant_s``: a first-order low-pass filter on
+    the measured q [s] (0: none). Noise is added, then counts taken, then the filter applied.
+    """
+
+    resolution_m: list[float] = field(default_factory=list)
+    noise_sigma_m: list[float] = field(default_factory=list)
+    seed: int = 0
+    filter_time_constant_s: float = 0.0
+
+
+@dataclass
+class ActuatorsConfig:
+    """The motors: ``force_limit_N`` |tau_i| <= limit [N or N m], ``slew_rate_limit_N_per_s`` the
+    largest change of tau_i per second (one value for all, or none: no limit). The logged ``tau``
+    is the applied effort; ``tau_cmd`` the commanded one."""
+
+    force_limit_N: list[float] = field(default_factory=list)
+    slew_rate_limit_N_per_s: list[float] = field(default_factory=list)
+
+
+@dataclass
+class FrictionConfig:
+    """Friction in the joints (none by default).
+
+    ``actuated_viscous``: viscous damping of each actuated joint (the 3-PUU's sliders [N s/m]; a
+    revolute joint's [N m s/rad]), through Drake's joint damping (implicit in SAP);
+    ``passive_viscous``: the same on every unactuated joint (the 3-PUU's universal joints)
+    [N m s/rad]; ``actuated_coulomb``: Coulomb friction of each actuated joint [N]. Drake's joints
+    have viscous damping only, so Coulomb friction is a regularised force from Drake primitives
+    (C++, no Python): -F_c sat(q_dot / v_s) added to the actuation, with v_s =
+    ``coulomb_velocity`` [m/s]; it is explicit in the plant step, which needs F_c/v_s below about
+    m/h (m the joint's effective mass, h the plant step).
+    """
+
+    actuated_viscous: list[float] = field(default_factory=list)
+    passive_viscous: float = 0.0
+    actuated_coulomb: list[float] = field(default_factory=list)
+    coulomb_velocity: float = 1e-3
+
+
+@dataclass
 class HealthConfig:
     """Thresholds that stop an unhealthy simulation, checked every ``check_period`` seconds:
     a non-finite state, a loop-closure error above ``max_closure_m`` [m], or a platform rotation
@@ -153,6 +201,9 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     wrench: WrenchConfig = field(default_factory=WrenchConfig)
+    sensors: SensorsConfig = field(default_factory=SensorsConfig)
+    actuators: ActuatorsConfig = field(default_factory=ActuatorsConfig)
+    friction: FrictionConfig = field(default_factory=FrictionConfig)
     health: HealthConfig = field(default_factory=HealthConfig)
     duration: float = 0.0
 
