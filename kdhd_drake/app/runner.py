@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.contact_metrics import contact_metrics
 from ..core.extrapolation import extrapolate_metrics
 from ..core.metrics import integral_absolute_error, max_abs, table3_metrics, total_effort
 from ..scenario.resolve import refined
@@ -41,6 +42,8 @@ def run_metrics(sig) -> dict:
     if e.shape[1] == 4:
         out["units_note"] = "the 4th coordinate is the yaw: its '_mm' entries are mrad (and mrad s)"
     out.update(sig.resolved.robot.run_metrics(sig))
+    if sig.resolved.contact is not None:
+        out["contact"] = contact_metrics(sig.t, sig["Fc"], sig["nc"], sig["penetration"], sig["in_contact"])
     if s.trajectory.kind == "trapezoid" and e.shape[1] == 3:
         out["table3"] = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], s.trajectory.t_ramp,
                                        s.trajectory.t_stop, float(np.max(np.abs(s.trajectory.displacement_W))))
@@ -61,8 +64,9 @@ def scalar_metrics(metrics: dict) -> dict:
 
 
 def is_threshold_metric(name: str) -> bool:
-    """Settling times: threshold crossings, reported with their spread rather than extrapolated."""
-    return name.rsplit(".", 1)[-1].startswith(("ts_", "ts3_"))
+    """Settling times, first contacts and bounce counts: threshold events, reported with their
+    spread rather than extrapolated."""
+    return name.rsplit(".", 1)[-1].startswith(("ts_", "ts3_", "settling_time", "first_contact", "bounces"))
 
 
 def extrapolated_metrics(coarse_sig, fine_sig) -> dict:

@@ -32,6 +32,7 @@ class RobotHandles:
     plant: object
     scene_graph: object
     model_instance: object
+    contact_geometry: object = None  # a ContactGeometry when a tool is registered
 
     @property
     def actuation_input_port(self):
@@ -77,9 +78,10 @@ class Robot(ABC):
         return self.kinematics.num_x
 
     @abstractmethod
-    def add_plant(self, builder, plant_config, prefix: str = "", friction=None) -> RobotHandles:
+    def add_plant(self, builder, plant_config, prefix: str = "", friction=None, contact=None) -> RobotHandles:
         """Add the finalized plant (Drake's ``MultibodyPlantConfig`` applied) and a SceneGraph;
-        ``friction`` (a FrictionConfig) sets the joints' viscous damping."""
+        ``friction`` (a FrictionConfig) sets the joints' viscous damping; ``contact`` = (ToolConfig,
+        [EnvironmentObject]) registers the tool on the end effector and the objects on the world."""
 
     @abstractmethod
     def add_sensors(self, builder, handles: RobotHandles, prefix: str = ""):

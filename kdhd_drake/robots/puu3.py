@@ -13,6 +13,7 @@ from functools import cached_property
 from typing import Optional
 
 import numpy as np
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
@@ -23,6 +24,7 @@ from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, f
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors
 from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
+from .contact_geometry import register_contact_geometry
 from .puu3_model import LEG_INERTIA_MODELS, PERPENDICULARITY_ARM, sdf_path
 
 
@@ -58,12 +60,13 @@ class Puu3Handles(RobotHandles):
 
 def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfig] = None,
              config: Optional[PlantConfig] = None, geom: Puu3Geometry = DEFAULT_GEOMETRY,
-             prefix: str = "", friction=None) -> Puu3Handles:
+             prefix: str = "", friction=None, contact=None) -> Puu3Handles:
     """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``.
 
     ``plant_config``: Drake's MultibodyPlantConfig (default :func:`default_plant_config`).
     ``prefix`` starts the names of the plant and SceneGraph systems (for several robots in one builder).
     ``friction`` (a FrictionConfig): viscous damping of the sliders and of the universal joints.
+    ``contact`` = (ToolConfig, [EnvironmentObject]): a tool on the platform and objects in the world.
     """
     config = config or PlantConfig()
     plant_config = plant_config or default_plant_config()
@@ -86,6 +89,7 @@ def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfi
         ids.append(plant.AddDistanceConstraint(legs[i], [0.0, L, geom.l], platform,
                                                geom.r * geom.u[i] + L * geom.t[i], math.sqrt(2.0) * L))
     set_joint_damping(plant, [plant.GetJointByName(f"slider_{k}_joint", instance) for k in (1, 2, 3)], friction)
+    geometry = register_contact_geometry(plant, platform, RigidTransform(), *contact) if contact else None
     plant.Finalize()
     return Puu3Handles(
         plant=plant, scene_graph=scene_graph, model_instance=instance, platform=platform,
@@ -93,7 +97,7 @@ def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfi
         slider_joints=[plant.GetJointByName(f"slider_{k}_joint", instance) for k in (1, 2, 3)],
         lower_u_joints=[plant.GetJointByName(f"lower_u_{k}", instance) for k in (1, 2, 3)],
         upper_u_joint=plant.GetJointByName("upper_u_1", instance),
-        constraint_ids=ids, geometry=geom, config=config)
+        constraint_ids=ids, geometry=geom, config=config, contact_geometry=geometry)
 
 
 def set_platform_position(handles: Puu3Handles, plant_context, x_W, v_W=None) -> None:
@@ -217,8 +221,8 @@ class Puu3Robot(Robot):
         self.geometry = geometry
         self.kinematics = Puu3Kinematics(geometry, GRAVITY_W if self.config.gravity else np.zeros(3))
 
-    def add_plant(self, builder, plant_config, prefix="", friction=None):
-        return add_3puu(builder, plant_config, self.config, self.geometry, prefix, friction)
+    def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
+        return add_3puu(builder, plant_config, self.config, self.geometry, prefix, friction, contact)
 
     def add_sensors(self, builder, handles, prefix=""):
         sensors = add_slider_sensors(builder, handles, prefix + "sensors")

@@ -21,6 +21,7 @@ from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
 from ..systems.joint_sensors import JointSensors
 from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
+from .contact_geometry import register_contact_geometry
 from .model_files import model_file
 
 COORDINATES = {"translation": ("x", "y", "z"), "schoenflies": ("x", "y", "z", "yaw")}
@@ -131,7 +132,7 @@ class SerialHandles(RobotHandles):
 
 
 def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, plant_config,
-                     gravity: bool, prefix: str = "", friction=None) -> SerialHandles:
+                     gravity: bool, prefix: str = "", friction=None, contact=None) -> SerialHandles:
     """Add a serial robot (plant + SceneGraph, Drake's ``plant_config`` applied) from
     ``serial_config.model``; finalized. Its kinematics evaluate this plant in a context of their own."""
     if serial_config.coordinates not in COORDINATES:
@@ -145,16 +146,18 @@ def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, 
     if friction is not None:
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         set_joint_damping(plant, [a.joint() for a in actuators], friction)
-    plant.Finalize()
     try:
         frame = plant.GetFrameByName(serial_config.end_effector_frame, instance)
     except RuntimeError:
         raise ConfigError("serial.end_effector_frame", serial_config.end_effector_frame,
                           "a frame of the model") from None
+    geometry = (register_contact_geometry(plant, frame.body(), frame.GetFixedPoseInBodyFrame(), *contact)
+                if contact else None)
+    plant.Finalize()
     if plant.num_actuators() != plant.num_velocities():
         raise ConfigError("serial.model", serial_config.model, "every joint actuated")
     kin = PlantKinematics(plant, frame, serial_config.coordinates, gravity=gravity)
-    return SerialHandles(plant, scene_graph, instance, frame, kin)
+    return SerialHandles(plant, scene_graph, instance, geometry, frame, kin)
 
 
 def joint_units(plant) -> list[tuple[str, str]]:
@@ -187,8 +190,8 @@ class SerialRobot(Robot):
         self._joints = [own.plant.get_joint_actuator(JointActuatorIndex(i)).joint()
                         for i in range(own.plant.num_actuators())]
 
-    def add_plant(self, builder, plant_config, prefix="", friction=None):
-        return add_serial_plant(builder, self.serial, plant_config, self.config.gravity, prefix, friction)
+    def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
+        return add_serial_plant(builder, self.serial, plant_config, self.config.gravity, prefix, friction, contact)
 
     def add_sensors(self, builder, handles, prefix=""):
         joints = [handles.plant.get_joint(j.index()) for j in self._joints]

@@ -16,6 +16,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, MatrixGain, Saturation, TrajectorySource
 
 from ..robots.base import RobotHandles
+from ..systems.contact_sensor import ContactSensor
 from ..systems.impedance_controller import ImpedanceController
 from ..systems.wrench_source import WrenchSource, step_wrench
 from .resolve import ResolvedScenario, resolve
@@ -74,7 +75,7 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     """
     r = resolve(scenario)
     s, robot, Ts = r.scenario, r.robot, r.Ts
-    handles = robot.add_plant(builder, s.plant_config, prefix, s.friction)
+    handles = robot.add_plant(builder, s.plant_config, prefix, s.friction, r.contact)
     plant = handles.plant
     q_port, q_dot_port = robot.add_sensors(builder, handles, prefix)
     ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
@@ -103,6 +104,12 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         from pydrake.visualization import ApplyVisualizationConfig
 
         ApplyVisualizationConfig(s.visualization, builder, meshcat=meshcat)
+    contact = None
+    if r.contact is not None:
+        g = handles.contact_geometry
+        contact = builder.AddNamedSystem(prefix + "contact_sensor", ContactSensor(g.tool, g.objects))
+        builder.Connect(plant.get_contact_results_output_port(), contact.GetInputPort("contact_results"))
+        builder.Connect(handles.scene_graph.get_query_output_port(), contact.GetInputPort("geometry_query"))
     loggers = {
         "q": LogVectorOutput(q_port, builder, Ts),
         "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
@@ -110,4 +117,6 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
         "state": LogVectorOutput(plant.get_state_output_port(), builder, Ts),
     }
+    if contact is not None:
+        loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
     return DiagramHandles(None, r, handles, ctrl, observer, wrench, ref, loggers)

@@ -14,6 +14,7 @@ from ..core.fractional import HISTORY_STARTS
 from ..core.hardware import ActuatorLimits, EncoderModel, actuator_limits, encoder_model
 from ..core.impedance import ImpedanceGains, check_law, make_gains
 from ..robots.base import Robot
+from ..robots.contact_geometry import check_contact
 from .reference import reference_trajectory
 from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite
 
@@ -65,6 +66,11 @@ class ResolvedScenario:
     n_samples: int
     encoder: EncoderModel = None
     actuators: ActuatorLimits = None
+
+    @property
+    def contact(self):
+        """(ToolConfig, [EnvironmentObject]) when a tool is mounted, else None."""
+        return (self.scenario.tool, self.scenario.environment) if self.scenario.tool.shape else None
 
     @property
     def hardware(self) -> bool:
@@ -195,6 +201,7 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     if abs(ratio - round(ratio)) > 1e-9 * ratio:
         raise ConfigError("plant_config.time_step", h, f"a step that divides controller.Ts = {gains.Ts} s")
     _check_friction(scenario.friction, robot.kinematics.num_q)
+    check_contact(scenario.tool, scenario.environment)
     d = c.computation_delay
     if not (isinstance(d, (int, float)) and 0 <= d < gains.Ts):
         raise ConfigError("controller.computation_delay", d, f"a delay in [0, controller.Ts = {gains.Ts:g}) s")

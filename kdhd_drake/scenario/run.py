@@ -65,6 +65,9 @@ class Signals:
         spec = self.resolved.robot.signal_spec()
         if self.resolved.hardware:
             spec["q_used"], spec["tau_cmd"] = spec["q"], spec["tau"]
+        if self.resolved.contact is not None:
+            spec.update(Fc=[(c, "N") for c in "xyz"], nc=[(c, "") for c in "xyz"], penetration=[("", "m")],
+                        in_contact=[("", "")])
         return spec
 
     @property
@@ -80,7 +83,7 @@ class Signals:
         for name, comps in self.spec.items():
             for c, unit in comps:
                 u = unit.replace("^alpha", alpha).replace("/", "_per_").replace(" ", "_")
-                names.append(f"{name}_{c}_{u}" if c else f"{name}_{u}")
+                names.append("_".join(part for part in (name, c, u) if part))
             cols.append(self[name].reshape(len(self.t), -1))
         return names, np.hstack(cols)
 
@@ -98,7 +101,24 @@ def make_simulator(handles: DiagramHandles) -> Simulator:
     ApplySimulatorConfig(r.scenario.simulator_config, simulator)
     plant_context = handles.robot.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     r.robot.set_start(handles.robot, plant_context, r.reference.value(0.0).ravel())
+    if r.contact is not None:
+        _check_clear_at_start(handles, plant_context)
     return simulator
+
+
+def _check_clear_at_start(handles: DiagramHandles, plant_context) -> None:
+    """A ConfigError if an object already overlaps the tool at the start."""
+    from ..core.errors import ConfigError
+
+    g, plant = handles.robot.contact_geometry, handles.robot.plant
+    query = plant.get_geometry_query_input_port().Eval(plant_context)
+    for pair in query.ComputePointPairPenetration():
+        if g.tool in (pair.id_A, pair.id_B):
+            other = pair.id_B if pair.id_A == g.tool else pair.id_A
+            if other in g.objects:
+                i = g.objects.index(other)
+                raise ConfigError(f"environment[{i}]", handles.resolved.scenario.environment[i].name,
+                                  f"an object clear of the tool at the start (they overlap by {pair.depth * 1e3:.3g} mm)")
 
 
 def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
@@ -129,6 +149,9 @@ def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     data.update({name: diag[:, j * nx:(j + 1) * nx] for j, name in enumerate(DIAGNOSTIC_SIGNALS)})
     nq, j0 = r.law.kinematics.num_q, len(DIAGNOSTIC_SIGNALS) * nx
     data["q_used"], data["tau_cmd"] = diag[:, j0:j0 + nq], diag[:, j0 + nq:j0 + 2 * nq]
+    if "contact" in logs:  # from the plant's state at t_k, like q
+        c = rows("contact")
+        data.update(Fc=c[:, :3], nc=c[:, 3:6], penetration=c[:, 6], in_contact=c[:, 7])
     # Applied force (and, for Schoenflies coordinates, the torque about z), W frame.
     data["F"] = rows("wrench")[:, [0, 1, 2, 5][:r.robot.num_x]]
     assert all(len(v) == n for v in data.values()), {k: len(v) for k, v in data.items()}

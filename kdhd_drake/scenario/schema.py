@@ -22,6 +22,7 @@ from pydrake.visualization import VisualizationConfig
 
 from ..core.errors import ConfigError
 from ..robots.base import PlantConfig
+from ..robots.contact_geometry import EnvironmentObject, ToolConfig
 from ..robots.puu3 import default_plant_config
 from ..robots.serial import SerialRobotConfig
 
@@ -189,6 +190,8 @@ class Scenario:
     """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant).
 
     ``robot``: "puu3" (the paper's parallel robot) or "serial" (an SDF model, see ``serial``).
+    ``tool`` and ``environment``: a geometry on the end effector and objects welded to the world,
+    in contact through Drake's contact model (see :mod:`kdhd_drake.robots.contact_geometry`).
     """
 
     name: str = "scenario"
@@ -204,6 +207,8 @@ class Scenario:
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
     actuators: ActuatorsConfig = field(default_factory=ActuatorsConfig)
     friction: FrictionConfig = field(default_factory=FrictionConfig)
+    tool: ToolConfig = field(default_factory=ToolConfig)
+    environment: list[EnvironmentObject] = field(default_factory=list)
     health: HealthConfig = field(default_factory=HealthConfig)
     duration: float = 0.0
 

@@ -1,0 +1,180 @@
+"""Contact geometry: a tool fixed to the robot's end effector and objects welded to the world,
+registered on the MultibodyPlant with Drake's proximity properties (compliant point contact by
+default, hydroelastic as an option), so that Drake's contact model computes every contact force."""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddCompliantHydroelasticPropertiesForHalfSpace,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box,
+    Cylinder,
+    HalfSpace,
+    ProximityProperties,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import CoulombFriction
+
+from ..core.errors import ConfigError
+
+TOOL_SHAPES = ("sphere", "pad")
+OBJECT_SHAPES = ("half_space", "box", "cylinder", "sphere")
+CONTACT_MODELS = ("point", "hydroelastic")
+
+
+@dataclass
+class ToolConfig:
+    """A geometry fixed to the end effector (the 3-PUU's platform, a serial robot's end-effector
+    frame), at ``offset`` [m] from its origin in that frame (the platform's axes are W's).
+
+    ``shape``: "" (no tool), "sphere" (``radius``) or "pad" (a flat round pad: a cylinder of
+    ``radius`` and thickness ``length``, its axis along the frame's z). ``stiffness`` [N/m] is the
+    tool's point-contact stiffness: Drake combines it in series with an object's, so the default,
+    1e9 N/m, leaves the object's. ``dissipation`` [s/m] (Hunt–Crossley), ``friction`` (static,
+    dynamic) like an object's.
+    """
+
+    shape: str = ""
+    radius: float = 0.02
+    length: float = 0.005
+    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    stiffness: float = 1e9
+    dissipation: float = 0.0
+    friction: list[float] = field(default_factory=lambda: [0.0, 0.0])
+
+
+@dataclass
+class EnvironmentObject:
+    """An object welded to the world: ``shape`` "half_space" (its surface the frame's x-y plane,
+    the outward normal the frame's z), "box" (``size`` [m]), "cylinder" (``radius``, ``length``,
+    axis z) or "sphere" (``radius``), at ``position_W`` [m] turned by ``rpy_deg`` (roll, pitch, yaw).
+
+    Contact: ``contact_model`` "point" (compliant point contact: ``stiffness`` [N/m],
+    ``dissipation`` [s/m], Hunt–Crossley) or "hydroelastic" (``hydroelastic_modulus`` [Pa], the
+    same dissipation; the tool is then rigid in hydroelastic terms); ``friction`` = (static,
+    dynamic) Coulomb coefficients. Hunt–Crossley dissipation is used by the plant's "similar" and
+    "lagged" discrete approximations (SAP's own "sap" ignores it).
+    """
+
+    name: str = "object"
+    shape: str = "half_space"
+    size: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
+    radius: float = 0.05
+    length: float = 0.1
+    position_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    contact_model: str = "point"
+    stiffness: float = 1e5
+    dissipation: float = 0.0
+    hydroelastic_modulus: float = 1e7
+    friction: list[float] = field(default_factory=lambda: [0.0, 0.0])
+
+
+def _positive(value, name, allow_zero=False):
+    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise ConfigError(name, value, "a number >= 0" if allow_zero else "a number > 0")
+    return float(value)
+
+
+def _friction(values, name) -> CoulombFriction:
+    if len(values) != 2 or not all(isinstance(v, (int, float)) and v >= 0 for v in values) or values[1] > values[0]:
+        raise ConfigError(name, values, "(static, dynamic) Coulomb coefficients >= 0, static >= dynamic")
+    return CoulombFriction(float(values[0]), float(values[1]))
+
+
+def check_contact(tool: ToolConfig, environment) -> None:
+    """Every value of the tool and the objects, checked (ConfigError naming the key)."""
+    if tool.shape not in ("",) + TOOL_SHAPES:
+        raise ConfigError("tool.shape", tool.shape, f"'' (no tool) or one of {TOOL_SHAPES}")
+    if environment and not tool.shape:
+        raise ConfigError("tool.shape", tool.shape, f"one of {TOOL_SHAPES}: the environment needs a tool to touch it")
+    if tool.shape:
+        _positive(tool.radius, "tool.radius")
+        if tool.shape == "pad":
+            _positive(tool.length, "tool.length")
+        if len(tool.offset) != 3:
+            raise ConfigError("tool.offset", tool.offset, "three coordinates [m]")
+        _positive(tool.stiffness, "tool.stiffness")
+        _positive(tool.dissipation, "tool.dissipation", allow_zero=True)
+        _friction(tool.friction, "tool.friction")
+    names = set()
+    for i, o in enumerate(environment):
+        key = f"environment[{i}]"
+        if o.shape not in OBJECT_SHAPES:
+            raise ConfigError(f"{key}.shape", o.shape, f"one of {OBJECT_SHAPES}")
+        if o.name in names:
+            raise ConfigError(f"{key}.name", o.name, "a name no other object has")
+        names.add(o.name)
+        if o.shape == "box" and (len(o.size) != 3 or any(not (isinstance(v, (int, float)) and v > 0) for v in o.size)):
+            raise ConfigError(f"{key}.size", o.size, "three side lengths > 0 [m]")
+        if o.shape in ("cylinder", "sphere"):
+            _positive(o.radius, f"{key}.radius")
+        if o.shape == "cylinder":
+            _positive(o.length, f"{key}.length")
+        if len(o.position_W) != 3 or len(o.rpy_deg) != 3:
+            raise ConfigError(f"{key}.position_W", o.position_W, "three coordinates [m] (and rpy_deg three angles)")
+        if o.contact_model not in CONTACT_MODELS:
+            raise ConfigError(f"{key}.contact_model", o.contact_model, f"one of {CONTACT_MODELS}")
+        _positive(o.stiffness, f"{key}.stiffness")
+        _positive(o.dissipation, f"{key}.dissipation", allow_zero=True)
+        if o.contact_model == "hydroelastic":
+            _positive(o.hydroelastic_modulus, f"{key}.hydroelastic_modulus")
+        _friction(o.friction, f"{key}.friction")
+
+
+def object_pose(o: EnvironmentObject) -> RigidTransform:
+    return RigidTransform(RollPitchYaw(np.radians(o.rpy_deg)), np.asarray(o.position_W, dtype=float))
+
+
+def _object_shape(o: EnvironmentObject):
+    if o.shape == "half_space":
+        return HalfSpace()
+    if o.shape == "box":
+        return Box(*o.size)
+    if o.shape == "cylinder":
+        return Cylinder(o.radius, o.length)
+    return Sphere(o.radius)
+
+
+@dataclass(eq=False)
+class ContactGeometry:
+    """The registered geometry ids: the tool's and each object's (in order)."""
+
+    tool: object
+    objects: list
+
+
+def register_contact_geometry(plant, body, X_BF: RigidTransform, tool: ToolConfig, environment) -> ContactGeometry:
+    """Register the tool on ``body`` (at ``X_BF`` then ``tool.offset``) and the objects on the world,
+    with collision and visual geometry. Call before ``plant.Finalize()``; needs a SceneGraph."""
+    if not tool.shape:
+        return ContactGeometry(None, [])
+    props = ProximityProperties()
+    AddContactMaterial(dissipation=tool.dissipation, point_stiffness=tool.stiffness,
+                       friction=_friction(tool.friction, "tool.friction"), properties=props)
+    AddRigidHydroelasticProperties(tool.radius / 4, props)
+    shape = Sphere(tool.radius) if tool.shape == "sphere" else Cylinder(tool.radius, tool.length)
+    X_BT = X_BF @ RigidTransform(np.asarray(tool.offset, dtype=float))
+    tool_id = plant.RegisterCollisionGeometry(body, X_BT, shape, "tool", props)
+    plant.RegisterVisualGeometry(body, X_BT, shape, "tool_visual", np.array([0.1, 0.6, 0.2, 1.0]))
+    ids = []
+    for o in environment:
+        p = ProximityProperties()
+        AddContactMaterial(dissipation=o.dissipation, point_stiffness=o.stiffness,
+                           friction=_friction(o.friction, o.name), properties=p)
+        if o.contact_model == "hydroelastic":
+            if o.shape == "half_space":
+                AddCompliantHydroelasticPropertiesForHalfSpace(0.05, o.hydroelastic_modulus, p)
+            else:
+                AddCompliantHydroelasticProperties(0.01, o.hydroelastic_modulus, p)
+        X_WO = object_pose(o)
+        ids.append(plant.RegisterCollisionGeometry(plant.world_body(), X_WO, _object_shape(o), o.name, p))
+        visual = Box(0.4, 0.4, 0.002) if o.shape == "half_space" else _object_shape(o)
+        plant.RegisterVisualGeometry(plant.world_body(), X_WO, visual, o.name + "_visual", np.array([0.6, 0.6, 0.7, 0.5]))
+    return ContactGeometry(tool_id, ids)
