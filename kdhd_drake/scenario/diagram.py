@@ -71,7 +71,10 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
 
     Returns the handles with ``diagram = None``; several scenarios can share one builder (each
     gets its own plant and SceneGraph), e.g. to show two controllers side by side in Meshcat.
-    With ``meshcat``, the scenario's VisualizationConfig is applied (Drake's ApplyVisualizationConfig).
+    With ``meshcat``, the scenario's VisualizationConfig is applied (Drake's ApplyVisualizationConfig:
+    illustration, proximity, contact forces), its LCM side kept in memory. Under CENIC a diagram
+    may hold one continuous plant only (Drake refuses two), so two continuous scenarios cannot
+    share a builder.
     """
     r = resolve(scenario)
     s, robot, Ts = r.scenario, r.robot, r.Ts
@@ -101,9 +104,17 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     observer = robot.add_health_observer(builder, handles, s.health, prefix)
     if meshcat is not None:
+        from pydrake.lcm import DrakeLcm
+
+        # Meshcat only: the LCM publishers the config also adds go to an in-memory bus, so that
+        # nothing leaves this machine (Drake's default LCM is UDP multicast).
+        from pydrake.systems.primitives import SharedPointerSystem
         from pydrake.visualization import ApplyVisualizationConfig
 
-        ApplyVisualizationConfig(s.visualization, builder, meshcat=meshcat)
+        lcm = DrakeLcm("memq://")
+        SharedPointerSystem.AddToBuilder(builder=builder, value_to_hold=lcm)  # lives as long as the diagram
+        ApplyVisualizationConfig(s.visualization, builder, plant=plant, scene_graph=handles.scene_graph,
+                                 meshcat=meshcat, lcm=lcm)
     contact = None
     if r.contact is not None:
         g = handles.contact_geometry

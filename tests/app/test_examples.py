@@ -53,3 +53,13 @@ def test_hardware_study_runs_and_keeps_the_force_limit(tmp_path):
     assert len(limited) == 2 and all(max(r[2:5]) <= 30.0 + 1e-9 for r in limited)
     ideal_kd = next(r for r in rows if r[0] == "ideal" and r[1] == "KD")
     assert max(ideal_kd[2:5]) > 30.0  # the limit is below KD's peak, so it bites
+
+
+def test_contact_study_runs_and_maps_the_stiffness(tmp_path):
+    metrics = _load("contact_study.py")["main"](["--out", str(tmp_path), "--stiffnesses", "2", "--no-recording"])
+    for name in ("contact_forces.png", "contact_map.png", "contact_map.csv", "contact_metrics.csv", "contact_metrics.md"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    stiff = sorted({k[3] for k in metrics if k[0] == "map"})
+    assert stiff == pytest.approx([1e3, 1e7])
+    # The softest wall is met without a bounce by every law and tuning.
+    assert all(metrics[k]["bounces"] == 0 for k in metrics if k[0] == "map" and k[3] == stiff[0])
