@@ -44,6 +44,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-animation", action="store_true", help="skip the Meshcat recording case_a.html")
     rp.add_argument("--no-extrapolate", action="store_true",
                     help="skip Table 3 at half the plant step and its extrapolation to the limit (12 runs fewer)")
+    sw = sub.add_parser("sweep", help="run a scenario over axes of its keys; one row per run in results.parquet")
+    sw.add_argument("spec", help="sweep spec YAML (see kdhd_drake/app/sweep.py)")
+    sw.add_argument("--out", required=True, help="output folder (a rerun resumes what is there)")
+    sw.add_argument("--jobs", type=_positive_int, default=None, help="parallel runs (default: all cores)")
+    sw.add_argument("--ray", default=None, metavar="ADDRESS",
+                    help="run on Ray: 'auto', 'local' or a cluster address (needs the [ray] extra)")
+    tu = sub.add_parser("tune", help="optimise scenario parameters for an objective with Optuna")
+    tu.add_argument("spec", help="tuning spec YAML (see kdhd_drake/app/tune.py)")
+    tu.add_argument("--out", required=True, help="output folder")
+    tu.add_argument("--jobs", type=_positive_int, default=None, help="trials in parallel (default: all cores)")
+    tu.add_argument("--ray", default=None, metavar="ADDRESS", help="run the trials on Ray")
     wm = sub.add_parser("write-model", help="write models/*.sdf from the geometry constants")
     wm.add_argument("--out", default=None, help="folder (default: the package's models/)")
     return p
@@ -61,6 +72,17 @@ def main(argv=None) -> int:
             from .reproduce import reproduce
 
             reproduce(args.out, jobs=args.jobs, animation=not args.no_animation, extrapolate=not args.no_extrapolate)
+        elif args.command == "sweep":
+            from .sweep import load_spec, run_sweep
+
+            rows = run_sweep(load_spec(args.spec), args.out, jobs=args.jobs, ray=args.ray)
+            failed = sum(r.get("status") != "ok" for r in rows)
+            print(f"wrote {args.out}/results.parquet: {len(rows)} runs, {failed} failed")
+        elif args.command == "tune":
+            from .tune import load_tune_spec, run_tuning
+
+            best = run_tuning(load_tune_spec(args.spec), args.out, jobs=args.jobs, ray=args.ray)
+            print(f"best: {best}; wrote {args.out}/best.yaml")
         elif args.command == "write-model":
             from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
 

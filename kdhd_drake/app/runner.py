@@ -33,9 +33,11 @@ def run_metrics(sig) -> dict:
         "law": s.controller.law,
         "duration_s": float(sig.t[-1]),
         "tau_max_N": max_abs(sig["tau"]).tolist(),
+        "tau_max_overall_N": float(np.max(max_abs(sig["tau"]))),
         "E_tot_N2s": total_effort(sig.t, sig["tau"]),
         "e_max_mm": (max_abs(e) * 1e3).tolist(),
         "iae_mm_s": (integral_absolute_error(sig.t, e) * 1e3).tolist(),
+        "iae_total_mm_s": float(np.sum(integral_absolute_error(sig.t, e))) * 1e3,
         "final_displacement_mm": (final_disp * 1e3).tolist(),
         "static_displacement_expected_mm": (expected * 1e3).tolist(),
     }
