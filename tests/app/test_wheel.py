@@ -16,9 +16,13 @@ pytestmark = pytest.mark.slow  # builds a wheel and a virtual environment (about
 
 
 def test_wheel_carries_the_models_and_runs_a_shipped_scenario(tmp_path):
+    # Built from a copy of the sources, so that setuptools' build/ folder is not left in the checkout.
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "build", "dist", "results", "*.egg-info",
+                                                             "__pycache__", ".pytest_cache", "examples_out"))
     dist = tmp_path / "dist"
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(dist),
-                    str(ROOT)], check=True, capture_output=True, cwd=tmp_path)
+                    str(src)], check=True, capture_output=True, cwd=tmp_path)
     (wheel,) = dist.glob("kdhd_drake-*.whl")
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)

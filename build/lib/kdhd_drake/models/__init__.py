@@ -1,1 +1,0 @@
-"""Robot models (SDFormat), installed as the package ``kdhd_drake.models`` (see pyproject.toml)."""
