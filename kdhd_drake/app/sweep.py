@@ -98,18 +98,22 @@ def points(spec: SweepSpec) -> list[dict]:
     return [dict(zip((a.path for a in spec.axes), combo)) for combo in itertools.product(*(a.values for a in spec.axes))]
 
 
-def load_spec(path) -> SweepSpec:
-    """A SweepSpec from a YAML file; every key checked (ConfigError naming it)."""
+def read_spec_file(path) -> dict:
+    """The YAML of a sweep or tuning spec, untyped (the spec functions check every key)."""
     import yaml
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise ConfigError("spec", str(path), "an existing YAML file") from None
     except yaml.YAMLError as err:
         raise ConfigError("spec", str(path), f"valid YAML ({str(err).splitlines()[0]})") from None
-    return spec_from_dict(data, path.parent)
+
+
+def load_spec(path) -> SweepSpec:
+    """A SweepSpec from a YAML file; every key checked (ConfigError naming it)."""
+    return spec_from_dict(read_spec_file(path), Path(path).parent)
 
 
 def spec_from_dict(data: dict, folder: Path = Path(".")) -> SweepSpec:

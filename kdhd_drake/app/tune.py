@@ -29,7 +29,7 @@ from ..core.errors import ConfigError
 from ..scenario.schema import Scenario, dump_scenario, with_changes
 from .backends import SweepProgress, make_backend
 from .outputs import atomic_write_text, ensure_writable_dir
-from .sweep import run_point, spec_from_dict, write_table
+from .sweep import read_spec_file, run_point, spec_from_dict, write_table
 
 
 @dataclass(eq=False)
@@ -51,14 +51,8 @@ class TuneSpec:
 
 
 def load_tune_spec(path) -> TuneSpec:
-    import yaml
-
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError("spec", str(path), "an existing YAML file") from None
-    return tune_spec_from_dict(data, path.parent)
+    """A TuneSpec from a YAML file; every key checked (ConfigError naming it)."""
+    return tune_spec_from_dict(read_spec_file(path), Path(path).parent)
 
 
 def tune_spec_from_dict(data: dict, folder: Path = Path(".")) -> TuneSpec:

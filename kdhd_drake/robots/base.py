@@ -39,6 +39,22 @@ class RobotHandles:
         return self.plant.get_actuation_input_port(self.model_instance)
 
 
+def add_model_plant(builder, plant_config, model_path, gravity: bool, prefix: str = ""):
+    """A MultibodyPlant (Drake's ``plant_config`` applied by AddMultibodyPlant) and its SceneGraph
+    in ``builder``, named with ``prefix``, with the SDF ``model_path`` parsed and g = 9.81 m/s^2
+    along -z_W if ``gravity`` (else none); not finalized. Returns (plant, scene_graph, instance)."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlant
+
+    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+    if prefix:
+        plant.set_name(prefix + "plant")
+        scene_graph.set_name(prefix + "scene_graph")
+    (instance,) = Parser(plant).AddModels(str(model_path))
+    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if gravity else np.zeros(3))
+    return plant, scene_graph, instance
+
+
 def set_joint_damping(plant, actuated_joints, friction) -> None:
     """Drake's joint damping from a FrictionConfig, before Finalize: ``actuated_viscous`` (one
     value or one per actuated joint) on ``actuated_joints``, ``passive_viscous`` on every other

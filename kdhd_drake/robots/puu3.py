@@ -14,8 +14,7 @@ from typing import Optional
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
 from ..core.control import Puu3Kinematics
@@ -23,7 +22,7 @@ from ..core.errors import ConfigError, WorkspaceError
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
+from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, add_model_plant, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .puu3_model import LEG_INERTIA_MODELS, PERPENDICULARITY_ARM, sdf_path
 
@@ -72,12 +71,8 @@ def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfi
     plant_config = plant_config or default_plant_config()
     if config.leg_inertia not in LEG_INERTIA_MODELS:
         raise ConfigError("plant.leg_inertia", config.leg_inertia, f"one of {LEG_INERTIA_MODELS}")
-    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
-    if prefix:
-        plant.set_name(prefix + "plant")
-        scene_graph.set_name(prefix + "scene_graph")
-    (instance,) = Parser(plant).AddModels(str(sdf_path(config.leg_inertia)))
-    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if config.gravity else np.zeros(3))
+    plant, scene_graph, instance = add_model_plant(builder, plant_config, sdf_path(config.leg_inertia), config.gravity,
+                                                   prefix)
     platform = plant.GetBodyByName("platform", instance)
     legs = [plant.GetBodyByName(f"leg_{k}", instance) for k in (1, 2, 3)]
     sliders = [plant.GetBodyByName(f"slider_{k}", instance) for k in (1, 2, 3)]

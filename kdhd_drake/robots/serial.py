@@ -12,15 +12,14 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable, JointActuatorIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
+from .base import PlantConfig, Robot, RobotHandles, add_model_plant, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
 
@@ -137,12 +136,7 @@ def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, 
     ``serial_config.model``; finalized. Its kinematics evaluate this plant in a context of their own."""
     if serial_config.coordinates not in COORDINATES:
         raise ConfigError("serial.coordinates", serial_config.coordinates, f"one of {tuple(COORDINATES)}")
-    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
-    if prefix:
-        plant.set_name(prefix + "plant")
-        scene_graph.set_name(prefix + "scene_graph")
-    (instance,) = Parser(plant).AddModels(str(model_file(serial_config.model)))
-    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if gravity else np.zeros(3))
+    plant, scene_graph, instance = add_model_plant(builder, plant_config, model_file(serial_config.model), gravity, prefix)
     if friction is not None:
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         set_joint_damping(plant, [a.joint() for a in actuators], friction)
