@@ -99,22 +99,30 @@ def plant_steps():
 
 
 def controller_cost():
+    """(label, pure law per update [us], 2 s closed-loop run [s]) per discretisation and memory."""
     from kdhd_drake.core.puu3_kinematics import inverse_kinematics
     from kdhd_drake.scenario import cases
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
 
+    variants = [("gl, n = 10", {"controller.n": 10}), ("gl, n = 100", {"controller.n": 100}),
+                ("gl, n = 1000", {"controller.n": 1000}),
+                ("gl_long, n = 1000", {"controller.n": 1000, "controller.discretization.kind": "gl_long"}),
+                ("gl_long, n = 10000", {"controller.n": 10000, "controller.discretization.kind": "gl_long"}),
+                ("oustaloup, N = 3", {"controller.discretization.kind": "oustaloup", "controller.discretization.order": 3}),
+                ("cfe_tustin, order 3", {"controller.discretization.kind": "cfe_tustin", "controller.discretization.order": 3})]
     rows = []
-    for n in (10, 100, 1000):
-        s = cases.with_changes(cases.case_a("I", "KDHD", 0.5), controller__n=n, duration=2.0)
+    for label, changes in variants:
+        s = cases.with_changes(cases.case_a("I", "KDHD", 0.5), dict(changes, duration=2.0))
         law = resolve(s).law
-        hist = np.zeros(law.history_shape)
         q = inverse_kinematics([0.01, 0.02, -0.34])
         xd = np.array([0.0, 0.0, -0.35])
-        number = 2000
-        per = min(timeit.repeat(lambda: law.step(hist, True, q, xd), number=number, repeat=3)) / number
-        wall, _, _ = _best_of(lambda: simulate(s), repeat=3)
-        rows.append((n, per * 1e6, wall))
+        _, first = law.step(np.zeros(law.state_size), False, q, xd)
+        state = law.step(np.zeros(law.state_size), False, q, xd)[0]
+        number = 1000
+        per = min(timeit.repeat(lambda: law.step(state, True, q, xd), number=number, repeat=3)) / number
+        wall, _, _ = _best_of(lambda: simulate(s), repeat=2)
+        rows.append((label, per * 1e6, wall))
     return rows
 
 
@@ -147,10 +155,10 @@ def main(argv=None):
     for h, wall, worst, adv, rtf, closure, rot, ss in plant_steps():
         print(f"| {h * 1e3:g} ms | {wall:.2f} s ({worst:.2f} s) | {adv:.2f} s | {rtf:.1f}x | {closure:.2e} m | {rot:.2e} rad "
               f"| {ss:.1e} (relative) |")
-    print("\n| filter memory n | pure law per update | 2 s closed-loop run (wall) |")
+    print("\n| discretisation | pure law per update | 2 s closed-loop run (wall) |")
     print("|---|---|---|")
-    for n, per_us, wall in controller_cost():
-        print(f"| {n} | {per_us:.0f} µs | {wall:.2f} s |")
+    for label, per_us, wall in controller_cost():
+        print(f"| {label} | {per_us:.0f} µs | {wall:.2f} s |")
     if not args.no_reproduce:
         print(f"\nWhole `kdhd-drake reproduce` (74 runs, figures, report, animation): {reproduce_time():.1f} s wall; "
               f"with `--no-extrapolate` (62 runs): {reproduce_time(False):.1f} s")

@@ -101,14 +101,16 @@ class ControllerOutput:
 class ImpedanceControlLaw:
     """KD / KDHD / KDHDc at one sample, with the error history as explicit state.
 
-    ``history`` is the ``(n + 1, num_x)`` array of past errors, newest first; it serves both the
-    fractional derivative (eq. 2) and, by default, the first derivative as the backward difference
-    (e_k - e_{k-1})/Ts. With ``derivative="measured_velocity"`` the first derivative is
-    x_d_dot - x_dot, x_dot from the measured joint velocities through the Jacobian.
+    With the paper's truncated GL filter (``frac_filter`` None) the state is the ``(n + 1, num_x)``
+    array of past errors, newest first; it serves both the fractional derivative (eq. 2) and, by
+    default, the first derivative as the backward difference (e_k - e_{k-1})/Ts. With another
+    discretisation (a :class:`~kdhd_drake.core.discretizations.FractionalFilter`) the state is the
+    filter's, then the previous error. With ``derivative="measured_velocity"`` the first derivative
+    is x_d_dot - x_dot, x_dot from the measured joint velocities through the Jacobian.
     """
 
     def __init__(self, gains: ImpedanceGains, kinematics: RobotKinematics,
-                 derivative: str = "backward_difference", history_start: str = "first_sample"):
+                 derivative: str = "backward_difference", history_start: str = "first_sample", frac_filter=None):
         if derivative not in DERIVATIVES:
             raise ConfigError("derivative", derivative, f"one of {DERIVATIVES}")
         if history_start not in HISTORY_STARTS:
@@ -117,23 +119,42 @@ class ImpedanceControlLaw:
         self.kinematics = kinematics
         self.derivative = derivative
         self.frac = GLDifferentiator(gains.alpha, gains.n, gains.Ts, kinematics.num_x, history_start)
+        self.filter = frac_filter
 
     @property
     def history_shape(self) -> tuple[int, int]:
+        """The truncated GL's state: (n + 1, num_x)."""
         return (self.gains.n + 1, self.kinematics.num_x)
 
+    @property
+    def state_size(self) -> int:
+        """Length of the flat state the caller keeps."""
+        if self.filter is None:
+            return (self.gains.n + 1) * self.kinematics.num_x
+        return self.filter.state_size + self.kinematics.num_x
+
     def step(self, history, started: bool, q, x_d, q_dot=None, x_d_dot=None):
-        """Return (new_history, ControllerOutput) for the sample q [joint units], x_d [W frame]."""
+        """Return (new state, ControllerOutput) for the sample q [joint units], x_d [W frame]."""
         kin = self.kinematics
         q = np.asarray(q, dtype=float)
         x = kin.forward(q)
         e = kin.error(np.asarray(x_d, dtype=float), x)
-        if not started:
-            history = self.frac.initial_history(e)
-        history, e_frac = self.frac.step(history, e)
+        if self.filter is None:
+            history = np.asarray(history).reshape(self.history_shape)
+            if not started:
+                history = self.frac.initial_history(e)
+            history, e_frac = self.frac.step(history, e)
+            e_previous = history[1]
+        else:
+            state = np.asarray(history, dtype=float)
+            f_state, e_previous = state[:-kin.num_x], state[-kin.num_x:]
+            if not started:
+                f_state, e_previous = self.filter.initial_state(e), e
+            f_state, e_frac = self.filter.step(f_state, e)
+            history = np.concatenate([f_state, e])
         J = kin.jacobian(q, x)
         if self.derivative == "backward_difference":
-            e_dot = backward_difference(history, self.gains.Ts)
+            e_dot = (e - e_previous) / self.gains.Ts if self.filter is not None else backward_difference(history, self.gains.Ts)
         else:
             x_dot = kin.external_velocity(q, x, np.asarray(q_dot, dtype=float), J)
             e_dot = np.asarray(x_d_dot, dtype=float) - x_dot

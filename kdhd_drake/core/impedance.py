@@ -105,9 +105,13 @@ def damping_from_zeta(k, m, zeta):
     return 2.0 * np.asarray(zeta, dtype=float) * np.sqrt(np.asarray(k, dtype=float) * np.asarray(m, dtype=float))
 
 
-def half_damping_from_psi(k, m, psi):
-    """hd = psi k^(3/4) m^(1/4)  # eq. 22 (with the k^(3/4) lost in print; dimensionally right)"""
-    return np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** 0.75 * np.asarray(m, dtype=float) ** 0.25
+def half_damping_from_psi(k, m, psi, alpha: float = 0.5):
+    """hd = psi k^(1 - alpha/2) m^(alpha/2)  # eq. 22 (alpha = 1/2: psi k^(3/4) m^(1/4), the k^(3/4) lost in print)
+
+    The dimensionally consistent form for any order: hd s^alpha has the units of k, and the time
+    scale of the mass-spring is sqrt(m/k)."""
+    return (np.asarray(psi, dtype=float) * np.asarray(k, dtype=float) ** (1.0 - alpha / 2.0)
+            * np.asarray(m, dtype=float) ** (alpha / 2.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,7 +119,8 @@ class ImpedanceGains:
     """World-frame gains of one law, with the fractional filter that goes with them.
 
     ``K``, ``D``, ``HD``: stiffness, first-order and fractional-order damping (W frame).
-    ``alpha``, ``n``, ``Ts``: the fractional filter (order, memory, sample time).
+    ``alpha``, ``n``, ``Ts``: the fractional filter (order, memory, sample time); ``dc_gain``: the
+    filter's DC gain H(1) when it is not the truncated GL sum (whose is W_alpha(n)/Ts^alpha).
     """
 
     law: str
@@ -125,35 +130,38 @@ class ImpedanceGains:
     alpha: float = 0.5
     n: int = 10
     Ts: float = 0.005
+    dc_gain: float | None = None
 
     @cached_property
     def filter_dc_gain(self) -> float:
-        """W_alpha(n) / Ts^alpha."""
-        return gl_weight_sum(self.alpha, self.n) / self.Ts**self.alpha
+        """The fractional filter's DC gain: W_alpha(n) / Ts^alpha for truncated GL, else H(1)."""
+        return self.dc_gain if self.dc_gain is not None else gl_weight_sum(self.alpha, self.n) / self.Ts**self.alpha
 
     @cached_property
     def K_effective(self) -> np.ndarray:
         """The stiffness matrix that multiplies the error in the control law."""
         if self.law == "KDHDc":
-            return compensated_stiffness(self.K, self.HD, self.alpha, self.n, self.Ts)
+            return compensated_stiffness(self.K, self.HD, self.alpha, self.n, self.Ts, self.dc_gain)
         return self.K
 
     @property
     def static_stiffness(self) -> np.ndarray:
-        """Steady-state stiffness seen from outside: K for KD and KDHDc, K + W/Ts^a HD for KDHD."""
+        """Steady-state stiffness seen from outside: K for KD and KDHDc, K + H(1) HD for KDHD
+        (H(1) = W_alpha(n)/Ts^alpha for truncated GL)."""
         if self.law == "KDHD":
             return self.K + self.filter_dc_gain * self.HD
         return self.K
 
 
-def compensated_stiffness(K, HD, alpha: float = 0.5, n: int = 10, Ts: float = 0.005) -> np.ndarray:
-    """K - W_alpha(n)/Ts^alpha HD  # eq. 24 (generalised from alpha = 1/2 to any order)"""
-    return np.asarray(K) - gl_weight_sum(alpha, n) / Ts**alpha * np.asarray(HD)
+def compensated_stiffness(K, HD, alpha: float = 0.5, n: int = 10, Ts: float = 0.005, dc_gain=None) -> np.ndarray:
+    """K - W_alpha(n)/Ts^alpha HD  # eq. 24 (generalised to any order, and to any filter: K - H(1) HD)"""
+    dc = gl_weight_sum(alpha, n) / Ts**alpha if dc_gain is None else dc_gain
+    return np.asarray(K) - dc * np.asarray(HD)
 
 
 def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str | None = None,
                zeta: float | None = None, psi: float | None = None, d_P=None, hd_P=None,
-               alpha: float = 0.5, n: int = 10, Ts: float = 0.005) -> ImpedanceGains:
+               alpha: float = 0.5, n: int = 10, Ts: float = 0.005, dc_gain=None) -> ImpedanceGains:
     """Gains of ``law`` from principal stiffnesses and either a Table 2 comparison, (zeta, psi) or
     explicit principal dampings. ``mass`` [kg] is the m of eqs. 17, 21, 22 (the platform mass), or
     one value per principal axis (kg, or kg m^2 for a rotational coordinate).
@@ -182,7 +190,7 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
         d_P = damping_from_zeta(k_P, masses, check_positive(zeta, "zeta", allow_zero=True))
     if hd_P is None:
         psi = 0.0 if (psi is None or law == "KD") else check_positive(psi, "psi", allow_zero=True)
-        hd_P = half_damping_from_psi(k_P, masses, psi)
+        hd_P = half_damping_from_psi(k_P, masses, psi, alpha)
     d_P = np.array([check_positive(v, f"d_P[{i}]", allow_zero=True) for i, v in enumerate(d_P)])
     hd_P = np.array([check_positive(v, f"hd_P[{i}]", allow_zero=True) for i, v in enumerate(hd_P)])
     if law == "KD":
@@ -190,7 +198,7 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
     K = check_spd(principal_to_world(k_P, R_WP, "k"), "K")
     D = principal_to_world(d_P, R_WP, "d")
     HD = principal_to_world(hd_P, R_WP, "hd")
-    return ImpedanceGains(law, K, D, HD, alpha, n, Ts)
+    return ImpedanceGains(law, K, D, HD, alpha, n, Ts, dc_gain)
 
 
 def impedance_wrench(gains: ImpedanceGains, e, e_dot, e_frac) -> np.ndarray:

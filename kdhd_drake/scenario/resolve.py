@@ -19,7 +19,7 @@ from .reference import reference_trajectory
 from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite
 
 
-def controller_gains(controller, num_x: int = 3) -> ImpedanceGains:
+def controller_gains(controller, num_x: int = 3, dc_gain=None) -> ImpedanceGains:
     """World-frame gains of a ControllerConfig (eqs. 8, 9, 11, 17, 21, 22).
 
     A bad value raises ConfigError naming it as a scenario key (``controller.k_P[1]``, ...).
@@ -40,7 +40,7 @@ def controller_gains(controller, num_x: int = 3) -> ImpedanceGains:
                 raise ConfigError(name, getattr(c, name), f"{num_x} principal values, or nothing")
         return make_gains(
             check_law(c.law), c.k_P, R_WP, mass=c.mass_P or c.mass, comparison=c.comparison or None, zeta=c.zeta,
-            psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts)
+            psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts, dc_gain=dc_gain)
     except ConfigError as err:
         if err.parameter.startswith("controller."):
             raise
@@ -133,6 +133,28 @@ def refined(scenario: Scenario) -> Scenario:
     return with_changes(scenario, {"simulator_config.accuracy": scenario.simulator_config.accuracy / 10})
 
 
+def fractional_filter(c, num_x: int):
+    """The controller's discretisation of s^alpha: None for the paper's truncated GL (the law's own
+    path, bit for bit as before), else a FractionalFilter. The order must lie in (0, 2)."""
+    from ..core.discretizations import KINDS, make_filter
+
+    d = c.discretization
+    if not (isinstance(c.alpha, (int, float)) and 0 < c.alpha < 2):
+        raise ConfigError("controller.alpha", c.alpha, "a differentiation order in (0, 2)")
+    if d.kind not in KINDS:
+        raise ConfigError("controller.discretization.kind", d.kind, f"one of {KINDS}")
+    if d.kind == "gl":
+        return None
+    if d.kind == "gl_long" and not (isinstance(c.n, int) and 1 <= c.n <= 10_000):
+        raise ConfigError("controller.n", c.n, "a memory of 1 to 10^4 samples for gl_long")
+    try:
+        return make_filter(d.kind, c.alpha, c.Ts, num_x, c.n, c.history_start, d.band_rad_s, d.order)
+    except ConfigError as err:
+        if err.parameter.startswith("controller."):
+            raise
+        raise ConfigError(f"controller.{err.parameter}", err.value, err.expected) from None
+
+
 def _check_friction(f, num_q: int) -> None:
     from ..core.hardware import _per_joint
 
@@ -189,7 +211,8 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     if scenario.trajectory.kind not in TRAJECTORY_KINDS:
         raise ConfigError("trajectory.kind", scenario.trajectory.kind, f"one of {TRAJECTORY_KINDS}")
     robot = make_robot(scenario)
-    gains = controller_gains(c, robot.num_x)
+    frac_filter = fractional_filter(c, robot.num_x)
+    gains = controller_gains(c, robot.num_x, None if frac_filter is None else frac_filter.dc_gain())
     h = pc.time_step
     if not h >= 0:
         raise ConfigError("plant_config.time_step", h, "a plant step in seconds > 0, or 0 for a continuous plant")
@@ -211,7 +234,7 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     T = scenario.end_time
     if check_reference:
         robot.check_reference(reference, np.arange(0.0, T + gains.Ts / 2, gains.Ts))
-    law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start)
+    law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start, frac_filter)
     n_samples = int(round(T / gains.Ts)) + 1
     sn, ac, nq = scenario.sensors, scenario.actuators, robot.kinematics.num_q
     encoder = encoder_model(sn.resolution_m, sn.noise_sigma_m, sn.filter_time_constant_s, gains.Ts, sn.seed, nq,

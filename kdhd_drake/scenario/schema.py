@@ -62,6 +62,21 @@ class ScenarioFileError(ConfigError):
 
 
 @dataclass
+class DiscretizationConfig:
+    """How s^alpha is discretised (:mod:`kdhd_drake.core.discretizations`).
+
+    ``kind``: "gl" (truncated Grünwald–Letnikov with controller.n + 1 terms, the paper's),
+    "gl_long" (the same sum in a ring buffer, for n up to 10^4), "oustaloup" (Oustaloup's
+    approximation over ``band_rad_s`` = [w_b, w_h] of ``order`` N, 2N + 1 zero-pole pairs, Tustin),
+    "cfe_tustin" or "cfe_al_alaoui" (the continued-fraction expansion of that operator, of ``order``).
+    """
+
+    kind: str = "gl"
+    band_rad_s: list[float] = field(default_factory=lambda: [0.1, 300.0])
+    order: int = 3
+
+
+@dataclass
 class ControllerConfig:
     """The impedance controller: law, gains and fractional filter.
 
@@ -73,7 +88,8 @@ class ControllerConfig:
     With four external coordinates (x, y, z, yaw) ``k_P`` has four values (the last in N m/rad) and
     a 3 x 3 ``R_WP`` (or the z rotation) acts on the translational block.
 
-    Filter: order ``alpha``, memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s];
+    Filter: order ``alpha`` in (0, 2), memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s],
+    ``discretization`` (truncated GL by default); the tuning rule is hd = psi k^(1 - alpha/2) m^(alpha/2);
     ``derivative``: "backward_difference" (from the error history) or "measured_velocity";
     ``history_start``: "first_sample" or "zeros"; ``actuation_delay_samples``: whole samples of
     extra delay between a sample and its effort; ``computation_delay`` [s]: a delay in [0, Ts), a
@@ -85,6 +101,7 @@ class ControllerConfig:
     computation_delay: float = 0.0
     n: int = 10
     alpha: float = 0.5
+    discretization: DiscretizationConfig = field(default_factory=DiscretizationConfig)
     derivative: str = "backward_difference"
     history_start: str = "first_sample"
     actuation_delay_samples: int = 0

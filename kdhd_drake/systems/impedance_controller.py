@@ -66,8 +66,7 @@ class ImpedanceController(LeafSystem):
         self._Ts = Ts
         self._encoder = None if encoder is None or encoder.ideal else encoder
         self._actuators = None if actuators is None or actuators.ideal else actuators
-        rows, _ = law.history_shape
-        self._history = self.DeclareDiscreteState(rows * nx)
+        self._history = self.DeclareDiscreteState(law.state_size)
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None
         self._actuation = self.DeclareDiscreteState(nq)
         self._diag = self.DeclareDiscreteState(len(DIAGNOSTICS) * nx + len(JOINT_DIAGNOSTICS) * nq)
@@ -97,10 +96,9 @@ class ImpedanceController(LeafSystem):
 
     def _sample(self, context, state):
         law = self._law
-        rows, nx = law.history_shape
         discrete_state = state.get_mutable_discrete_state()
         started = context.get_discrete_state(self._started).value()[0] > 0
-        history = context.get_discrete_state(self._history).value().reshape(rows, nx)
+        history = context.get_discrete_state(self._history).value()
         q_dot = x_d_dot = None
         if self._use_velocity:
             q_dot = self._qdot_port.Eval(context)
