@@ -55,6 +55,15 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--out", required=True, help="output folder")
     tu.add_argument("--jobs", type=_positive_int, default=None, help="trials in parallel (default: all cores)")
     tu.add_argument("--ray", default=None, metavar="ADDRESS", help="run the trials on Ray")
+    bo = sub.add_parser("bode", help="the discretisations of s^alpha in frequency: bode.png, bode.csv")
+    bo.add_argument("--out", required=True, help="output folder")
+    bo.add_argument("--alpha", type=float, default=0.5, help="order (default 0.5)")
+    bo.add_argument("--Ts", type=float, default=0.005, help="sample time [s] (default 0.005)")
+    im = sub.add_parser("impedance", help="the closed loop at a pose: modes, rendered and measured impedance")
+    im.add_argument("scenario", help="a 3-PUU scenario YAML (its start pose and gains)")
+    im.add_argument("--out", required=True, help="output folder")
+    im.add_argument("--no-measure", action="store_true", help="only the linear prediction (no simulations)")
+    im.add_argument("--frequencies", type=float, nargs="+", default=[0.5, 1.0, 2.0, 5.0, 10.0], help="[Hz]")
     wm = sub.add_parser("write-model", help="write models/*.sdf from the geometry constants")
     wm.add_argument("--out", default=None, help="folder (default: the package's models/)")
     return p
@@ -83,6 +92,17 @@ def main(argv=None) -> int:
 
             best = run_tuning(load_tune_spec(args.spec), args.out, jobs=args.jobs, ray=args.ray)
             print(f"best: {best}; wrote {args.out}/best.yaml")
+        elif args.command == "bode":
+            from .frequency import bode
+
+            bode(args.out, args.alpha, args.Ts)
+            print(f"wrote {args.out}/bode.png, bode.csv")
+        elif args.command == "impedance":
+            from ..scenario.schema import load_scenario
+            from .frequency import impedance
+
+            impedance(args.out, load_scenario(args.scenario), args.frequencies, measure=not args.no_measure)
+            print(f"wrote {args.out}/modes.md, impedance.png")
         elif args.command == "write-model":
             from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
 

@@ -131,6 +131,18 @@ def joint_positions(handles: Puu3Handles, x_W) -> np.ndarray:
     return plant.GetPositions(ctx, handles.model_instance)
 
 
+def platform_inertia(handles: Puu3Handles, x_W, eps: float = 1e-6) -> np.ndarray:
+    """M_x = V^T M(q) V [kg]: the robot's inertia in the platform coordinates at x_W (W frame), from
+    the plant's mass matrix M(q) and V = dq/dx, the generalized velocities per platform velocity
+    (central differences of the closed-form IK of every joint)."""
+    x_W = np.asarray(x_W, dtype=float)
+    V = np.column_stack([(joint_positions(handles, x_W + eps * e) - joint_positions(handles, x_W - eps * e)) / (2 * eps)
+                         for e in np.eye(3)])
+    ctx = handles.plant.CreateDefaultContext()
+    handles.plant.SetPositions(ctx, handles.model_instance, joint_positions(handles, x_W))
+    return V.T @ handles.plant.CalcMassMatrix(ctx) @ V
+
+
 def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, float, float]:
     """(platform origin x_W [m], largest loop-closure error [m], platform rotation angle [rad]).
 

@@ -41,6 +41,22 @@ def reference_source(trajectory) -> TrajectorySource:
     return TrajectorySource(trajectory, output_derivative_order=0, zero_derivatives_beyond_limits=True)
 
 
+def periodic_wrench(w, end_time: float):
+    """(F_W, torque_W) at t: the step of ``w`` plus its sinusoid, or a linear chirp from
+    ``sine_frequency_hz`` to ``chirp_to_hz`` over [0, end_time]."""
+    F0, T0 = np.asarray(w.force_W, dtype=float), np.asarray(w.torque_W, dtype=float)
+    A = np.asarray(w.sine_amplitude_W, dtype=float)
+    f0, f1 = w.sine_frequency_hz, (w.chirp_to_hz or w.sine_frequency_hz)
+    rate = (f1 - f0) / end_time if end_time > 0 else 0.0
+
+    def fn(t):
+        step = (F0, T0) if t >= w.t_start else (np.zeros(3), np.zeros(3))
+        phase = 2 * np.pi * (f0 * t + 0.5 * rate * t * t)
+        return step[0] + A * np.sin(phase), step[1]
+
+    return fn
+
+
 def add_coulomb_friction(builder, q_dot_port, actuation_port, coulomb, velocity: float, prefix: str = ""):
     """actuation - F_c sat(q_dot / v_s): Coulomb friction of the actuated joints, regularised over
     |q_dot| < v_s, from Drake primitives (Gain, Saturation, Gain, Adder; no Python). Returns the
@@ -98,8 +114,12 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         builder.Connect(ctrl.GetOutputPort("actuation"), handles.actuation_input_port)
     w = s.wrench
     body, p_BoBq_B = robot.wrench_point(handles)
-    times, wrenches = step_wrench(w.force_W, w.torque_W, w.t_start)
-    wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, body, times, wrenches, p_BoBq_B))
+    if w.sine_frequency_hz > 0:  # a sinusoid or chirp on the step, sampled every Ts
+        wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource.sampled(
+            plant, body, periodic_wrench(w, r.end_time), Ts, p_BoBq_B))
+    else:
+        times, wrenches = step_wrench(w.force_W, w.torque_W, w.t_start)
+        wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, body, times, wrenches, p_BoBq_B))
     if not r.wrench_is_zero:  # an unconnected port applies no force, at no cost
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
     observer = robot.add_health_observer(builder, handles, s.health, prefix)

@@ -84,7 +84,7 @@ class ResolvedScenario:
     @property
     def wrench_is_zero(self) -> bool:
         w = self.scenario.wrench
-        return not (np.any(w.force_W) or np.any(w.torque_W))
+        return not (np.any(w.force_W) or np.any(w.torque_W) or (w.sine_frequency_hz > 0 and np.any(w.sine_amplitude_W)))
 
     def static_stiffness(self) -> np.ndarray:
         """K for KD and KDHDc, K + W_alpha(n)/Ts^alpha HD for KDHD (the steady-state stiffness)."""
@@ -199,6 +199,12 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
     _check_vector(w.torque_W, "wrench.torque_W", "N m")
     if not w.t_start >= 0:
         raise ConfigError("wrench.t_start", w.t_start, "a time in seconds >= 0")
+    _check_vector(w.sine_amplitude_W, "wrench.sine_amplitude_W", "N")
+    if not (w.sine_frequency_hz >= 0 and w.chirp_to_hz >= 0):
+        raise ConfigError("wrench.sine_frequency_hz", w.sine_frequency_hz, "a frequency in Hz >= 0 (and chirp_to_hz >= 0)")
+    if max(w.sine_frequency_hz, w.chirp_to_hz) * c.Ts >= 0.5:
+        raise ConfigError("wrench.sine_frequency_hz", max(w.sine_frequency_hz, w.chirp_to_hz),
+                          f"a frequency below the controller's Nyquist frequency 1/(2 Ts) = {0.5 / c.Ts:g} Hz")
     for name in ("max_closure_m", "max_rotation_rad", "check_period"):
         if not getattr(health, name) > 0:
             raise ConfigError(f"health.{name}", getattr(health, name), "a number > 0")

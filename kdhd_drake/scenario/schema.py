@@ -138,11 +138,16 @@ class TrajectoryConfig:
 @dataclass
 class WrenchConfig:
     """External wrench on the platform origin (or the end-effector frame), W frame: a step at
-    ``t_start`` [s] to ``force_W`` [N] and ``torque_W`` [N m]."""
+    ``t_start`` [s] to ``force_W`` [N] and ``torque_W`` [N m]; plus, with ``sine_frequency_hz`` > 0,
+    a force ``sine_amplitude_W`` sin(2 pi f t) [N] (or a chirp from that frequency to
+    ``chirp_to_hz`` over the run), sampled every controller period Ts and held."""
 
     force_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     torque_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     t_start: float = 0.0
+    sine_amplitude_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    sine_frequency_hz: float = 0.0
+    chirp_to_hz: float = 0.0
 
 
 @dataclass

@@ -1,0 +1,168 @@
+"""``kdhd-drake bode`` and ``kdhd-drake impedance``: the discretisations of s^alpha in frequency, and
+what the controlled robot renders, predicted by the linearised sampled loop and measured in the
+full Drake simulation with sinusoidal forces."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.discretizations import make_filter
+from ..core.linear_analysis import closed_loop, controller_state_space, fit_sinusoid, ideal_impedance, mode_table
+from ..scenario.resolve import resolve
+from ..scenario.schema import with_changes
+from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
+
+BODE_KINDS = {"gl, n = 10": dict(kind="gl", n=10), "gl, n = 1000 (gl_long)": dict(kind="gl_long", n=1000),
+              "oustaloup, [0.1, 300] rad/s, N = 4": dict(kind="oustaloup", band_rad_s=(0.1, 300.0), order=4),
+              "cfe_tustin, order 3": dict(kind="cfe_tustin", order=3),
+              "cfe_al_alaoui, order 3": dict(kind="cfe_al_alaoui", order=3)}
+
+
+def bode(out, alpha: float = 0.5, Ts: float = 0.005, points: int = 200) -> dict:
+    """bode.png and bode.csv: each discretisation against (j w)^alpha from 0.01 rad/s to Nyquist,
+    magnitude and phase, and their errors. Returns {label: (omega, H)}."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = ensure_writable_dir(out)
+    w = np.logspace(-2, math.log10(math.pi / Ts), points)
+    ideal = (1j * w) ** alpha
+    res = {}
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    axes[0, 0].loglog(w, np.abs(ideal), "k--", lw=1.5, label=f"(jω)^{alpha:g}")
+    axes[1, 0].semilogx(w, np.degrees(np.angle(ideal)), "k--", lw=1.5)
+    rows = []
+    for label, kw in BODE_KINDS.items():
+        kw = dict(kw)
+        f = make_filter(kw.pop("kind"), alpha, Ts, 1, **kw)
+        H = f.frequency_response(w)
+        res[label] = (w, H)
+        axes[0, 0].loglog(w, np.abs(H), lw=1, label=label)
+        axes[1, 0].semilogx(w, np.degrees(np.angle(H)), lw=1)
+        axes[0, 1].semilogx(w, 20 * np.log10(np.abs(H) / np.abs(ideal)), lw=1)
+        axes[1, 1].semilogx(w, np.degrees(np.angle(H) - np.angle(ideal)), lw=1)
+        rows += [[label, wi, abs(h), math.degrees(np.angle(h)), 20 * math.log10(abs(h) / abs(i)),
+                  math.degrees(np.angle(h) - np.angle(i))] for wi, h, i in zip(w, H, ideal)]
+    axes[0, 0].set_ylabel("|H|")
+    axes[1, 0].set_ylabel("phase [deg]")
+    axes[0, 1].set_ylabel("magnitude error [dB]")
+    axes[1, 1].set_ylabel("phase error [deg]")
+    for ax in axes[1]:
+        ax.set_xlabel("ω [rad/s] (to Nyquist, π/Ts)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3, which="both")
+    axes[0, 0].legend(fontsize=7)
+    axes[0, 1].set_ylim(-6, 12)
+    axes[1, 1].set_ylim(-50, 20)
+    fig.suptitle(f"Discretisations of s^{alpha:g} at Ts = {Ts * 1e3:g} ms", fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, out / "bode.png", dpi=110)
+    plt.close(fig)
+    write_csv(out / "bode.csv", ["discretization", "omega_rad_s", "magnitude", "phase_deg", "magnitude_error_dB",
+                                 "phase_error_deg"], rows)
+    return res
+
+
+def linear_loop(scenario):
+    """(ClosedLoop, M_x) of a 3-PUU scenario linearised at its start pose."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from ..robots.puu3 import add_3puu, platform_inertia
+
+    r = resolve(scenario)
+    if r.scenario.robot != "puu3":
+        from ..core.errors import ConfigError
+
+        raise ConfigError("robot", r.scenario.robot, "'puu3' (the linear analysis is of the 3-PUU)")
+    handles = add_3puu(DiagramBuilder(), r.scenario.plant_config, r.scenario.plant)
+    M_x = platform_inertia(handles, r.reference.value(0.0).ravel())
+    return closed_loop(M_x, controller_state_space(r.gains, r.law.filter, 3), r.Ts), M_x
+
+
+def measure_impedance(scenario, frequency_hz: float, amplitude_N: float = 2.0, axis: int = 0, periods: int = 8,
+                      settle_s: float = 2.0) -> complex:
+    """Z = F/x along ``axis`` at ``frequency_hz``, measured in the full Drake simulation: a force
+    amplitude sin(2 pi f t) on the platform, the amplitudes and phases of F and of the logged x
+    fitted over the last ``periods`` periods."""
+    from ..scenario.run import simulate
+
+    A = [0.0, 0.0, 0.0]
+    A[axis] = amplitude_N
+    T = settle_s + periods / frequency_hz
+    s = with_changes(scenario, {"trajectory.kind": "constant", "wrench.force_W": [0.0, 0.0, 0.0],
+                                "wrench.sine_amplitude_W": A, "wrench.sine_frequency_hz": frequency_hz,
+                                "wrench.chirp_to_hz": 0.0, "duration": T})
+    sig = simulate(s)
+    keep = sig.t >= settle_s
+    w = 2 * math.pi * frequency_hz
+    x = sig["x"][keep, axis] - sig["xd"][keep, axis]
+    return fit_sinusoid(sig.t[keep], sig["F"][keep, axis], w) / fit_sinusoid(sig.t[keep], x, w)
+
+
+def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure: bool = True, amplitude_N: float = 2.0,
+              laws=("KD", "KDHD", "KDHDc")) -> dict:
+    """modes.csv/.md (eigenvalues, stability, damping of each mode), impedance.png/.csv (the
+    rendered impedance per axis against the ideal K + D s + HD s^alpha, and the measured points)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = ensure_writable_dir(out)
+    Ts = resolve(scenario).Ts
+    # To 0.8 Nyquist: at Nyquist the held double integrator has a transmission zero (Z infinite).
+    w = np.logspace(-1, math.log10(0.8 * math.pi / Ts), 300)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    results, mode_rows, z_rows = {}, [], []
+    colors = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
+    md = ["| law | stable | largest abs(z) | mode: frequency [Hz], damping ratio |", "|---|---|---|---|"]
+    for law in laws:
+        s = with_changes(scenario, {"controller.law": law})
+        loop, M_x = linear_loop(s)
+        g = resolve(s).gains
+        Z = loop.rendered_impedance(w)[:, 0]
+        # The controller's part: Z - M_xx (j w)^2, against K + D s + HD s^alpha.
+        ctrl = Z + M_x[0, 0] * w**2
+        ideal = ideal_impedance(g.K[0, 0], g.D[0, 0], g.HD[0, 0] if law != "KD" else 0.0, g.alpha, w)
+        axes[0].loglog(w, np.abs(ctrl), color=colors.get(law), label=f"{law}: rendered (linear), Z - M s²")
+        axes[0].loglog(w, np.abs(ideal), "--", color=colors.get(law), lw=1, label=f"{law}: ideal K + D s + HD s^α")
+        axes[1].semilogx(w, np.degrees(np.angle(ctrl)), color=colors.get(law))
+        axes[1].semilogx(w, np.degrees(np.angle(ideal)), "--", color=colors.get(law), lw=1)
+        modes = mode_table(loop)
+        for abs_z, f_hz, zeta in modes:
+            mode_rows.append([law, loop.stable, abs_z, f_hz, zeta])
+        md.append(f"| {law} | {'yes' if loop.stable else 'no'} | {max(abs(loop.eigenvalues())):.4f} | "
+                  + "; ".join(f"{f:.2f} Hz, ζ {z:.2f}" for _, f, z in modes if f > 0.01)[:400] + " |")
+        measured = {}
+        if measure:
+            for f in frequencies_hz:
+                zm = measure_impedance(s, f, amplitude_N)
+                zp = loop.rendered_impedance([2 * math.pi * f])[0, 0]
+                measured[f] = (zm, zp)
+                z_rows.append([law, f, abs(zm), math.degrees(np.angle(zm)), abs(zp), math.degrees(np.angle(zp))])
+                cm = zm + M_x[0, 0] * (2 * math.pi * f) ** 2
+                axes[0].loglog([2 * math.pi * f], [abs(cm)], "o", color=colors.get(law), ms=6, mfc="none")
+                axes[1].semilogx([2 * math.pi * f], [math.degrees(np.angle(cm))], "o", color=colors.get(law), ms=6,
+                                 mfc="none")
+        results[law] = {"loop": loop, "M_x": M_x, "measured": measured}
+    axes[0].set_ylabel("|Z - M s²| [N/m] (x_W)")
+    axes[0].set_ylim(3e2, 3e6)
+    axes[1].set_ylabel("phase [deg]")
+    axes[1].set_xlabel("ω [rad/s] (circles: measured in the full simulation)")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Impedance rendered along x_W at the start pose: linear prediction, ideal, measured", fontsize=10)
+    fig.tight_layout()
+    save_figure(fig, out / "impedance.png", dpi=110)
+    plt.close(fig)
+    write_csv(out / "modes.csv", ["law", "stable", "abs_z", "frequency_hz", "damping_ratio"], mode_rows)
+    atomic_write_text(out / "modes.md", "\n".join(md) + "\n")
+    if z_rows:
+        write_csv(out / "impedance_measured.csv", ["law", "frequency_hz", "measured_abs_N_per_m", "measured_phase_deg",
+                                                   "linear_abs_N_per_m", "linear_phase_deg"], z_rows)
+    return results

@@ -1,0 +1,170 @@
+"""The sampled impedance controller and the robot linearised at a pose, as a discrete-time linear
+system (pure NumPy): eigenvalues, damping of each mode, and the impedance it renders.
+
+Model: at rest at a pose, the robot is M_x x'' = f + F in the platform coordinates (M_x its inertia
+there, from the plant's mass matrix and Jacobian), f the controller's force, F an external force;
+the controller samples x_k = x(k Ts) and holds f_k on [t_k, t_{k+1}) (zero-order hold, as
+:class:`~kdhd_drake.systems.impedance_controller.ImpedanceController` does), with e_k = -x_k:
+
+    f_k = K_eff e_k + D (e_k - e_{k-1})/Ts + HD y_k,   y_k: the fractional filter of e.
+
+The zero-order hold of a double integrator is exact: x_{k+1} = x_k + Ts v_k + Ts^2/2 M^-1 (f + F),
+v_{k+1} = v_k + Ts M^-1 (f + F).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def controller_state_space(gains, frac_filter=None, dim: int = 3):
+    """(Ac, Bc, Cc, Dc) of the control law from e_k to f_k (``dim`` coordinates).
+
+    Truncated GL (``frac_filter`` None): the state is e_{k-1}, ..., e_{k-n}. An IIR filter: the
+    state is e_{k-1} and the filter's, per coordinate."""
+    Ts, I = gains.Ts, np.eye(dim)
+    K, D, HD = gains.K_effective, gains.D, gains.HD
+    if gains.law == "KD":
+        HD = np.zeros((dim, dim))
+    if frac_filter is None:
+        from .fractional import gl_weights
+
+        n = gains.n
+        w = gl_weights(gains.alpha, n) / Ts**gains.alpha
+        N = n * dim
+        Ac = np.zeros((N, N))
+        Ac[dim:, :-dim] = np.eye(N - dim)  # shift: e_{k-1} -> e_{k-2} ...
+        Bc = np.zeros((N, dim))
+        Bc[:dim] = I
+        Cc = np.hstack([HD * w[j] for j in range(1, n + 1)])
+        Cc[:, :dim] += -D / Ts
+        Dc = K + D / Ts + HD * w[0]
+        return Ac, Bc, Cc, Dc
+    f = frac_filter
+    r = f.order
+    N = dim + r * dim
+    Ac, Bc = np.zeros((N, N)), np.zeros((N, dim))
+    Bc[:dim] = I  # e_{k-1} <- e_k
+    # Filter states laid per coordinate: s[i*r:(i+1)*r] for coordinate i.
+    for i in range(dim):
+        sl = slice(dim + i * r, dim + (i + 1) * r)
+        Ac[sl, sl] = f.A
+        Bc[sl, i] = f.B
+    Cc = np.zeros((dim, N))
+    Cc[:, :dim] = -D / Ts
+    for i in range(dim):
+        Cc[:, dim + i * r:dim + (i + 1) * r] = np.outer(HD[:, i], f.C)
+    Dc = K + D / Ts + HD * f.D
+    return Ac, Bc, Cc, Dc
+
+
+@dataclass(eq=False)
+class ClosedLoop:
+    """x_{k+1} = A x_k + B F_k, x_k = C state_k: the sampled closed loop at a pose (state: x, v, controller)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    Ts: float
+    dim: int
+
+    def eigenvalues(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.max(np.abs(self.eigenvalues())) < 1.0)
+
+    def modes(self):
+        """[(eigenvalue, |eigenvalue|, natural frequency [rad/s], damping ratio)] of the discrete
+        eigenvalues, through s = ln(z)/Ts (complex pairs listed once, real ones as they are, the
+        deadbeat z = 0 of a shift register left out)."""
+        out = []
+        for z in self.eigenvalues():
+            if z.imag < -1e-12 or abs(z) < 1e-9:  # a pair once; no deadbeat (z = 0) history states
+                continue
+            s = np.log(z) / self.Ts if abs(z) > 0 else -np.inf
+            wn = abs(s)
+            zeta = -s.real / wn if np.isfinite(wn) and wn > 0 else 1.0
+            out.append((z, abs(z), wn, zeta))
+        return out
+
+    def response(self, omega) -> np.ndarray:
+        """G(e^{j w Ts}) = X/F (dim x dim) at each angular frequency [rad/s]."""
+        n = self.A.shape[0]
+        out = []
+        for w in np.atleast_1d(np.asarray(omega, dtype=float)):
+            z = np.exp(1j * w * self.Ts)
+            out.append(self.C @ np.linalg.solve(z * np.eye(n) - self.A, self.B))
+        return np.array(out)
+
+    def rendered_impedance(self, omega) -> np.ndarray:
+        """Z_i(j w) = F_i / x_i per axis, the force along axis i alone (len(omega) x dim)."""
+        G = self.response(omega)
+        return 1.0 / np.array([np.diag(g) for g in G])
+
+
+def closed_loop(M_x, controller, Ts: float) -> ClosedLoop:
+    """The sampled closed loop of a robot of inertia ``M_x`` (dim x dim) under ``controller`` =
+    (Ac, Bc, Cc, Dc) from e to f, e = -x, with an external force F held over each sample."""
+    Ac, Bc, Cc, Dc = controller
+    dim = M_x.shape[0]
+    Mi = np.linalg.inv(M_x)
+    nc = Ac.shape[0]
+    I = np.eye(dim)
+    a, b = Ts * Ts / 2 * Mi, Ts * Mi
+    A = np.zeros((2 * dim + nc, 2 * dim + nc))
+    # f = Cc z + Dc e = Cc z - Dc x
+    A[:dim, :dim] = I - a @ Dc
+    A[:dim, dim:2 * dim] = Ts * I
+    A[:dim, 2 * dim:] = a @ Cc
+    A[dim:2 * dim, :dim] = -b @ Dc
+    A[dim:2 * dim, dim:2 * dim] = I
+    A[dim:2 * dim, 2 * dim:] = b @ Cc
+    A[2 * dim:, :dim] = -Bc
+    A[2 * dim:, 2 * dim:] = Ac
+    B = np.vstack([a, b, np.zeros((nc, dim))])
+    C = np.hstack([I, np.zeros((dim, dim + nc))])
+    return ClosedLoop(A, B, C, Ts, dim)
+
+
+def ideal_impedance(k, d, hd, alpha, omega) -> np.ndarray:
+    """K + D s + HD s^alpha at s = j w: what the controller should render (per axis)."""
+    s = 1j * np.asarray(omega, dtype=float)
+    return k + d * s + hd * s**alpha
+
+
+def kd_mass_stability_limit(m: float, d: float, Ts: float) -> float:
+    """The largest stiffness k for which a mass m under the sampled PD f_k = -k x_k - d (x_k - x_{k-1})/Ts
+    (zero-order hold) is stable, from Jury's criterion on its characteristic polynomial
+    z^3 + (a (k + d/Ts) - 2) z^2 + (1 + a k) z - a d/Ts, a = Ts^2/(2m): the binding condition is
+    1 - a0^2 > |a0 a2 - a1| (the others hold for d < 2m/Ts and k > 0). Closed form for k, or nan."""
+    a = Ts * Ts / (2 * m)
+    c = d / Ts
+    a0 = -a * c
+    if abs(a0) >= 1:
+        return float("nan")
+    # a0 a2 - a1 = a0 (a k + a c - 2) - 1 - a k = -(1 + a0 ... ) : linear in k; solve |.| = 1 - a0^2.
+    # a0 a2 - a1 = (a0 a - a) k + a0 (a c - 2) - 1
+    slope, const = a0 * a - a, a0 * (a * c - 2) - 1
+    bound = 1 - a0 * a0
+    ks = [(bound - const) / slope, (-bound - const) / slope]
+    ks = [k for k in ks if k > 0]
+    return float(min(ks)) if ks else float("nan")
+
+
+def fit_sinusoid(t, y, omega) -> complex:
+    """The complex amplitude Y of y(t) ~ c + Re(Y e^{j w t}) by least squares."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    A = np.column_stack([np.ones_like(t), np.cos(omega * t), -np.sin(omega * t)])
+    c, re, im = np.linalg.lstsq(A, y, rcond=None)[0]
+    return complex(re, im)
+
+
+def mode_table(loop: ClosedLoop):
+    """Rows (|z|, natural frequency [Hz], damping ratio) of the loop's modes, slowest first."""
+    rows = [(abs_z, wn / (2 * math.pi), zeta) for _, abs_z, wn, zeta in loop.modes()]
+    return sorted(rows, key=lambda r: r[1])
