@@ -125,20 +125,20 @@ def make_backend(jobs: int | None = None, ray: str | None = None):
     return RayBackend(ray, jobs) if ray else LocalBackend(jobs)
 
 
-class SweepProgress:
-    """One line per finished run: done/total, failures, elapsed, time left."""
+class Progress:
+    """One line per finished run on stderr: done/total, (for sweeps) failures, elapsed, time left."""
 
-    def __init__(self, total: int, stream=None, skipped: int = 0):
+    def __init__(self, total: int, stream=None, count_failures: bool = False):
         import sys
 
         self.total, self.done, self.failed, self.t0 = total, 0, 0, time.perf_counter()
-        self.stream, self.skipped = stream or sys.stderr, skipped
+        self.stream, self.count_failures = stream or sys.stderr, count_failures
 
-    def tick(self, label: str, ok: bool):
+    def tick(self, label: str, ok: bool = True):
         self.done += 1
         self.failed += 0 if ok else 1
         el = time.perf_counter() - self.t0
         left = el / self.done * (self.total - self.done)
-        self.stream.write(f"[{self.done:4d}/{self.total}] {self.failed} failed, {el:6.1f} s elapsed, "
-                          f"~{left:6.1f} s left  {label}\n")
+        failed = f"{self.failed} failed, " if self.count_failures else ""
+        self.stream.write(f"[{self.done:4d}/{self.total}] {failed}{el:6.1f} s elapsed, ~{left:6.1f} s left  {label}\n")
         self.stream.flush()

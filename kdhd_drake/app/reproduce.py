@@ -24,6 +24,7 @@ from ..core.paper import TABLE3
 from ..core.table3 import differences, group_summary
 from ..scenario import cases
 from ..scenario.resolve import refined
+from .backends import Progress
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
 from .readings import AS_WRITTEN, SENSITIVITY
 
@@ -41,20 +42,6 @@ def _simulate(scenario):
     from ..scenario.run import simulate
 
     return simulate(scenario)
-
-
-class Progress:
-    """One line per finished run: count, elapsed, estimated remaining."""
-
-    def __init__(self, total, stream=sys.stderr):
-        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
-
-    def tick(self, label):
-        self.done += 1
-        el = time.perf_counter() - self.t0
-        left = el / self.done * (self.total - self.done)
-        self.stream.write(f"[{self.done:3d}/{self.total}] {el:6.1f} s elapsed, ~{left:5.1f} s left  {label}\n")
-        self.stream.flush()
 
 
 def _mp_context():

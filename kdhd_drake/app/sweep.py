@@ -33,7 +33,7 @@ import numpy as np
 
 from ..core.errors import ConfigError, KdhdError, SimulationHealthError, WorkspaceError
 from ..scenario.schema import Scenario, dump_scenario, load_scenario, load_scenario_text, with_changes
-from .backends import SweepProgress, make_backend
+from .backends import Progress, make_backend
 from .outputs import atomic_write_bytes, ensure_writable_dir, write_csv
 
 COMBINE = ("grid", "zip")
@@ -235,7 +235,7 @@ def run_sweep(spec: SweepSpec, out, jobs=None, ray=None, progress=True, on_row=N
     todo = [i for i, h in enumerate(hashes) if h not in done]
     rows = list(done.values())
     columns = [a.path for a in spec.axes] + ["hash", "status", "error"]
-    bar = SweepProgress(len(todo)) if progress else None
+    bar = Progress(len(todo), count_failures=True) if progress else None
     if progress and done:
         print(f"kdhd-drake sweep: {len(pts) - len(todo)} of {len(pts)} runs already in {out}/results.parquet",
               flush=True)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..core.errors import ConfigError
 from ..scenario.schema import Scenario, dump_scenario, with_changes
-from .backends import SweepProgress, make_backend
+from .backends import Progress, make_backend
 from .outputs import atomic_write_text, ensure_writable_dir
 from .sweep import read_spec_file, run_point, spec_from_dict, write_table
 
@@ -105,7 +105,7 @@ def run_tuning(spec: TuneSpec, out, jobs=None, ray=None, progress=True) -> dict:
     study = optuna.create_study(direction="minimize", sampler=sampler)
     metrics = sorted(set(spec.objective) | {c["metric"] for c in spec.constraints})
     backend = make_backend(jobs, ray)
-    bar = SweepProgress(spec.trials) if progress else None
+    bar = Progress(spec.trials, count_failures=True) if progress else None
     rows = []
     try:
         while len(rows) < spec.trials:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .fractional import HISTORY_STARTS, GLDifferentiator, backward_difference
+from .fractional import HISTORY_STARTS
 from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
 from .puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, forward_kinematics, gravity_effort, jacobian_at
 
@@ -99,18 +99,19 @@ class ControllerOutput:
 
 
 class ImpedanceControlLaw:
-    """KD / KDHD / KDHDc at one sample, with the error history as explicit state.
+    """KD / KDHD / KDHDc at one sample, with its state explicit: the fractional filter's state (for
+    the paper's truncated GL, the n + 1 past errors, newest first), then the previous error.
 
-    With the paper's truncated GL filter (``frac_filter`` None) the state is the ``(n + 1, num_x)``
-    array of past errors, newest first; it serves both the fractional derivative (eq. 2) and, by
-    default, the first derivative as the backward difference (e_k - e_{k-1})/Ts. With another
-    discretisation (a :class:`~kdhd_drake.core.discretizations.FractionalFilter`) the state is the
-    filter's, then the previous error. With ``derivative="measured_velocity"`` the first derivative
-    is x_d_dot - x_dot, x_dot from the measured joint velocities through the Jacobian.
+    ``frac_filter``: a :class:`~kdhd_drake.core.discretizations.FractionalFilter`; by default the
+    truncated GL of the gains' alpha, n, Ts (eq. 2). The first derivative is the backward
+    difference (e_k - e_{k-1})/Ts, or with ``derivative="measured_velocity"`` x_d_dot - x_dot,
+    x_dot from the measured joint velocities through the Jacobian.
     """
 
     def __init__(self, gains: ImpedanceGains, kinematics: RobotKinematics,
                  derivative: str = "backward_difference", history_start: str = "first_sample", frac_filter=None):
+        from .discretizations import TruncatedGL
+
         if derivative not in DERIVATIVES:
             raise ConfigError("derivative", derivative, f"one of {DERIVATIVES}")
         if history_start not in HISTORY_STARTS:
@@ -118,46 +119,32 @@ class ImpedanceControlLaw:
         self.gains = gains
         self.kinematics = kinematics
         self.derivative = derivative
-        self.frac = GLDifferentiator(gains.alpha, gains.n, gains.Ts, kinematics.num_x, history_start)
-        self.filter = frac_filter
-
-    @property
-    def history_shape(self) -> tuple[int, int]:
-        """The truncated GL's state: (n + 1, num_x)."""
-        return (self.gains.n + 1, self.kinematics.num_x)
+        self.filter = frac_filter or TruncatedGL(gains.alpha, gains.n, gains.Ts, kinematics.num_x, history_start)
 
     @property
     def state_size(self) -> int:
         """Length of the flat state the caller keeps."""
-        if self.filter is None:
-            return (self.gains.n + 1) * self.kinematics.num_x
         return self.filter.state_size + self.kinematics.num_x
 
-    def step(self, history, started: bool, q, x_d, q_dot=None, x_d_dot=None):
-        """Return (new state, ControllerOutput) for the sample q [joint units], x_d [W frame]."""
+    def step(self, state, started: bool, q, x_d, q_dot=None, x_d_dot=None):
+        """Return (new state, ControllerOutput) for the sample q [joint units], x_d [W frame]. Before
+        the first sample (``started`` False) the state is made from it, whatever ``state`` holds."""
         kin = self.kinematics
         q = np.asarray(q, dtype=float)
         x = kin.forward(q)
         e = kin.error(np.asarray(x_d, dtype=float), x)
-        if self.filter is None:
-            history = np.asarray(history).reshape(self.history_shape)
-            if not started:
-                history = self.frac.initial_history(e)
-            history, e_frac = self.frac.step(history, e)
-            e_previous = history[1]
-        else:
-            state = np.asarray(history, dtype=float)
+        if started:
+            state = np.asarray(state, dtype=float)
             f_state, e_previous = state[:-kin.num_x], state[-kin.num_x:]
-            if not started:
-                f_state, e_previous = self.filter.initial_state(e), e
-            f_state, e_frac = self.filter.step(f_state, e)
-            history = np.concatenate([f_state, e])
+        else:
+            f_state, e_previous = self.filter.initial_state(e), e
+        f_state, e_frac = self.filter.step(f_state, e)
         J = kin.jacobian(q, x)
         if self.derivative == "backward_difference":
-            e_dot = (e - e_previous) / self.gains.Ts if self.filter is not None else backward_difference(history, self.gains.Ts)
+            e_dot = (e - e_previous) / self.gains.Ts
         else:
             x_dot = kin.external_velocity(q, x, np.asarray(q_dot, dtype=float), J)
             e_dot = np.asarray(x_d_dot, dtype=float) - x_dot
         wrench = impedance_wrench(self.gains, e, e_dot, e_frac)
         tau = kin.joint_effort(q, x, wrench, J)
-        return history, ControllerOutput(tau=tau, x=x, e=e, e_dot=e_dot, e_frac=e_frac)
+        return np.concatenate([f_state, e]), ControllerOutput(tau=tau, x=x, e=e, e_dot=e_dot, e_frac=e_frac)

@@ -20,7 +20,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from .errors import ConfigError
-from .fractional import HISTORY_STARTS, check_memory, check_order, check_sample_time, gl_weights
+from .fractional import GLDifferentiator, check_order, check_sample_time, gl_weights
 
 KINDS = ("gl", "gl_long", "oustaloup", "cfe_tustin", "cfe_al_alaoui")
 
@@ -59,30 +59,24 @@ class FractionalFilter(ABC):
 
 
 class TruncatedGL(FractionalFilter):
-    """x^(alpha)(k Ts) ~= Ts^-alpha sum_{j=0}^{n} w_j x((k - j) Ts)  # eq. 2, state: the n + 1 samples"""
+    """x^(alpha)(k Ts) ~= Ts^-alpha sum_{j=0}^{n} w_j x((k - j) Ts)  (eq. 2, computed by
+    :class:`~kdhd_drake.core.fractional.GLDifferentiator`); the state: the n + 1 samples, newest first."""
 
     def __init__(self, alpha, n, Ts, dim=1, history_start="first_sample"):
-        self.alpha, self.n, self.Ts, self.dim = check_order(alpha), check_memory(n), check_sample_time(Ts), int(dim)
-        if history_start not in HISTORY_STARTS:
-            raise ConfigError("history_start", history_start, f"one of {HISTORY_STARTS}")
-        self.history_start = history_start
-        self.weights = gl_weights(self.alpha, self.n)
+        self.gl = GLDifferentiator(alpha, n, Ts, dim, history_start)
+        self.alpha, self.n, self.Ts, self.dim = self.gl.alpha, self.gl.n, self.gl.Ts, self.gl.dim
+        self.weights = self.gl.weights
 
     @property
     def state_size(self):
         return (self.n + 1) * self.dim
 
     def initial_state(self, first_sample):
-        first = np.broadcast_to(np.asarray(first_sample, dtype=float), (self.dim,))
-        h = np.zeros((self.n + 1, self.dim)) if self.history_start == "zeros" else np.tile(first, (self.n + 1, 1))
-        return h.ravel()
+        return self.gl.initial_history(first_sample).ravel()
 
     def step(self, state, sample):
-        h = np.asarray(state).reshape(self.n + 1, self.dim)
-        new = np.empty_like(h)
-        new[1:] = h[:-1]
-        new[0] = sample
-        return new.ravel(), (self.weights @ new) / self.Ts**self.alpha
+        history, estimate = self.gl.step(np.asarray(state).reshape(self.n + 1, self.dim), sample)
+        return history.ravel(), estimate
 
     def dc_gain(self):
         return float(np.sum(self.weights)) / self.Ts**self.alpha  # W_alpha(n)/Ts^alpha, eq. 5

@@ -133,8 +133,3 @@ class GLDifferentiator:
             self.history = self.initial_history(sample)
         self.history, estimate = self.step(self.history, sample)
         return estimate
-
-
-def backward_difference(history: np.ndarray, Ts: float) -> np.ndarray:
-    """First derivative from the two newest samples: (x_k - x_{k-1}) / Ts (the GL filter of order 1)."""
-    return (history[0] - history[1]) / Ts

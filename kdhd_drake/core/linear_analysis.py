@@ -23,17 +23,19 @@ import numpy as np
 def controller_state_space(gains, frac_filter=None, dim: int = 3):
     """(Ac, Bc, Cc, Dc) of the control law from e_k to f_k (``dim`` coordinates).
 
-    Truncated GL (``frac_filter`` None): the state is e_{k-1}, ..., e_{k-n}. An IIR filter: the
-    state is e_{k-1} and the filter's, per coordinate."""
+    A GL filter (``frac_filter`` None: the truncated GL of the gains; or one with ``weights``): the
+    state is e_{k-1}, ..., e_{k-n}. An IIR filter: the state is e_{k-1} and the filter's, per
+    coordinate."""
     Ts, I = gains.Ts, np.eye(dim)
     K, D, HD = gains.K_effective, gains.D, gains.HD
     if gains.law == "KD":
         HD = np.zeros((dim, dim))
-    if frac_filter is None:
+    if frac_filter is None or hasattr(frac_filter, "weights"):
         from .fractional import gl_weights
 
-        n = gains.n
-        w = gl_weights(gains.alpha, n) / Ts**gains.alpha
+        weights = gl_weights(gains.alpha, gains.n) if frac_filter is None else frac_filter.weights
+        n = len(weights) - 1
+        w = weights / Ts**gains.alpha
         N = n * dim
         Ac = np.zeros((N, N))
         Ac[dim:, :-dim] = np.eye(N - dim)  # shift: e_{k-1} -> e_{k-2} ...

@@ -118,11 +118,17 @@ def test_animation_renders_the_robot_offline(results, tmp_path):
     html = (results / "case_a.html").read_text()
     assert "<script" in html and "ws://" not in html.split("</head>")[0]
     shot = tmp_path / "shot.png"
-    subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                    f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1000,700",
-                    "--virtual-time-budget=8000", f"--screenshot={shot}", (results / "case_a.html").as_uri()],
-                   check=True, capture_output=True, timeout=120)
+    for attempt in range(2):  # headless Chromium very rarely hangs on a loaded machine: one retry
+        try:
+            subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                            f"--user-data-dir={tmp_path / f'profile{attempt}'}", "--window-size=1000,700",
+                            "--virtual-time-budget=8000", f"--screenshot={shot}", (results / "case_a.html").as_uri()],
+                           check=True, capture_output=True, timeout=90)
+            break
+        except (subprocess.TimeoutExpired, subprocess.CalledProcessError):
+            if attempt == 1:
+                raise
     import matplotlib.image
 
     img = matplotlib.image.imread(shot)[..., :3]

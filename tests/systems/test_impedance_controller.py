@@ -26,7 +26,7 @@ def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law, plan
     s = cases.with_changes(cases.case_a("II", law, 0.5), PLANTS[plant], duration=1.0)
     sig = simulate(s)
     replay = ImpedanceControlLaw(gains_of(s.controller), Puu3Kinematics())
-    history = np.zeros(replay.history_shape)
+    history = np.zeros(replay.state_size)
     for k in range(len(sig.t)):
         history, out = replay.step(history, k > 0, sig["q"][k], sig["xd"][k])
         np.testing.assert_allclose(sig["tau"][k], out.tau, rtol=1e-12, atol=1e-12)
