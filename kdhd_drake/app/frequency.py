@@ -68,19 +68,13 @@ def bode(out, alpha: float = 0.5, Ts: float = 0.005, points: int = 200) -> dict:
 
 
 def linear_loop(scenario):
-    """(ClosedLoop, M_x) of a 3-PUU scenario linearised at its start pose."""
-    from pydrake.systems.framework import DiagramBuilder
-
-    from ..robots.puu3 import add_3puu, platform_inertia
-
+    """(ClosedLoop, M_x) of a scenario linearised at its start pose, or None for a robot that gives
+    no inertia (:meth:`~kdhd_drake.robots.base.Robot.inertia_at`)."""
     r = resolve(scenario)
-    if r.scenario.robot != "puu3":
-        from ..core.errors import ConfigError
-
-        raise ConfigError("robot", r.scenario.robot, "'puu3' (the linear analysis is of the 3-PUU)")
-    handles = add_3puu(DiagramBuilder(), r.scenario.plant_config, r.scenario.plant)
-    M_x = platform_inertia(handles, r.reference.value(0.0).ravel())
-    return closed_loop(M_x, controller_state_space(r.gains, r.law.filter, 3), r.Ts), M_x
+    M_x = r.robot.inertia_at(r.reference.value(0.0).ravel(), r.scenario.plant_config)
+    if M_x is None:
+        return None
+    return closed_loop(M_x, controller_state_space(r.gains, r.law.filter, r.robot.num_x), r.Ts), M_x
 
 
 def measure_impedance(scenario, frequency_hz: float, amplitude_N: float = 2.0, axis: int = 0, periods: int = 8,
@@ -105,8 +99,9 @@ def measure_impedance(scenario, frequency_hz: float, amplitude_N: float = 2.0, a
 
 def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure: bool = True, amplitude_N: float = 2.0,
               laws=("KD", "KDHD", "KDHDc")) -> dict:
-    """modes.csv/.md (eigenvalues, stability, damping of each mode), impedance.png/.csv (the
-    rendered impedance per axis against the ideal K + D s + HD s^alpha, and the measured points)."""
+    """modes.csv/.md (eigenvalues, stability, damping of each mode), impedance.png and
+    impedance.csv (the rendered impedance along x_W, with and without the inertia M s^2, against
+    the ideal K + D s + HD s^alpha), impedance_measured.csv (the measured points)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -117,12 +112,17 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     # To 0.8 Nyquist: at Nyquist the held double integrator has a transmission zero (Z infinite).
     w = np.logspace(-1, math.log10(0.8 * math.pi / Ts), 300)
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    results, mode_rows, z_rows = {}, [], []
+    results, mode_rows, z_rows, curve_rows = {}, [], [], []
     colors = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
     md = ["| law | stable | largest abs(z) | mode: frequency [Hz], damping ratio |", "|---|---|---|---|"]
     for law in laws:
         s = with_changes(scenario, {"controller.law": law})
-        loop, M_x = linear_loop(s)
+        linear = linear_loop(s)
+        if linear is None:
+            from ..core.errors import ConfigError
+
+            raise ConfigError("robot", s.robot, "a robot that gives its inertia (the 3-PUU) for the linear analysis")
+        loop, M_x = linear
         g = resolve(s).gains
         Z = loop.rendered_impedance(w)[:, 0]
         # The controller's part: Z - M_xx (j w)^2, against K + D s + HD s^alpha.
@@ -132,6 +132,8 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
         axes[0].loglog(w, np.abs(ideal), "--", color=colors.get(law), lw=1, label=f"{law}: ideal K + D s + HD s^α")
         axes[1].semilogx(w, np.degrees(np.angle(ctrl)), color=colors.get(law))
         axes[1].semilogx(w, np.degrees(np.angle(ideal)), "--", color=colors.get(law), lw=1)
+        curve_rows += [[law, wi, abs(zi), math.degrees(np.angle(zi)), abs(ci), math.degrees(np.angle(ci)), abs(ii),
+                        math.degrees(np.angle(ii))] for wi, zi, ci, ii in zip(w, Z, ctrl, ideal)]
         modes = mode_table(loop)
         for abs_z, f_hz, zeta in modes:
             mode_rows.append([law, loop.stable, abs_z, f_hz, zeta])
@@ -161,6 +163,8 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     save_figure(fig, out / "impedance.png", dpi=110)
     plt.close(fig)
     write_csv(out / "modes.csv", ["law", "stable", "abs_z", "frequency_hz", "damping_ratio"], mode_rows)
+    write_csv(out / "impedance.csv", ["law", "omega_rad_s", "Z_abs_N_per_m", "Z_phase_deg", "Z_minus_Ms2_abs",
+                                      "Z_minus_Ms2_phase_deg", "ideal_abs", "ideal_phase_deg"], curve_rows)
     atomic_write_text(out / "modes.md", "\n".join(md) + "\n")
     if z_rows:
         write_csv(out / "impedance_measured.csv", ["law", "frequency_hz", "measured_abs_N_per_m", "measured_phase_deg",

@@ -12,6 +12,7 @@ from ..core.metrics import integral_absolute_error, max_abs, table3_metrics, tot
 from ..scenario.resolve import refined
 from ..scenario.run import simulate
 from ..scenario.schema import dump_scenario, load_scenario
+from .frequency import linear_loop
 from .outputs import atomic_write_text, ensure_writable_dir, write_csv, write_json
 
 
@@ -44,6 +45,9 @@ def run_metrics(sig) -> dict:
     if e.shape[1] == 4:
         out["units_note"] = "the 4th coordinate is the yaw: its '_mm' entries are mrad (and mrad s)"
     out.update(sig.resolved.robot.run_metrics(sig))
+    loop = linear_loop(sig.resolved)
+    if loop is not None:  # the sampled loop linearised at the start pose: < 1 is stable there
+        out["closed_loop_max_abs_z"] = float(np.max(np.abs(loop[0].eigenvalues())))
     if sig.resolved.contact is not None:
         out["contact"] = contact_metrics(sig.t, sig["Fc"], sig["nc"], sig["penetration"], sig["in_contact"])
     if s.trajectory.kind == "trapezoid" and e.shape[1] == 3:

@@ -11,6 +11,7 @@ The spec (YAML)::
     objective: {iae_total_mm_s: 1.0}        # a weighted sum of run metrics, minimised
     constraints:                            # each metric at most `max` (or at least `min`)
       - {metric: tau_max_overall_N, max: 33.7}
+      - {metric: closed_loop_max_abs_z, max: 1.0}   # a stable loop, linearised at the start pose
     trials: 40
     seed: 0
 

@@ -3,6 +3,7 @@
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -126,6 +127,11 @@ class Robot(ABC):
     def validation_signals(self, plant_states: np.ndarray) -> dict:
         """Ground-truth signals computed from the logged plant states after a run (none by default)."""
         return {}
+
+    def inertia_at(self, x_start, plant_config) -> Optional[np.ndarray]:
+        """The robot's inertia in the external coordinates at rest at ``x_start``, for the linear
+        analysis of the sampled loop; None where the robot does not give it."""
+        return None
 
     def run_metrics(self, signals) -> dict:
         """Robot-specific entries of a run's metrics (none by default)."""

@@ -261,6 +261,10 @@ class Puu3Robot(Robot):
         platform = platform_signals(plant_states)
         return {"xp": platform[:, :3], "closure": platform[:, 3], "rotation": platform[:, 4]}
 
+    def inertia_at(self, x_start, plant_config):
+        """M_x at ``x_start`` from a plant of its own (:func:`platform_inertia`)."""
+        return platform_inertia(add_3puu(DiagramBuilder(), plant_config, self.config, self.geometry), x_start)
+
     def run_metrics(self, signals):
         return {"max_closure_error_m": float(np.max(signals["closure"])),
                 "max_platform_rotation_rad": float(np.max(signals["rotation"]))}

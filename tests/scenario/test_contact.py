@@ -120,3 +120,15 @@ def test_shipped_contact_scenarios_run_from_the_cli(tmp_path, name):
     assert c["steady_normal_force_N"] > 0 and c["first_contact_s"] > 0
     header = (tmp_path / "signals.csv").read_text().splitlines()[0].split(",")
     assert {"Fc_z_N", "penetration_m", "in_contact"} <= set(header)
+
+
+def test_a_hydroelastic_wall_balances_the_controller_at_rest():
+    # Hydroelastic contact (the wall compliant, 1e6 Pa; the tool rigid): at rest the contact force
+    # from Drake's contact surface equals the controller's static force k_s (delta - p), p the
+    # penetration from SceneGraph: two independent measurements of one force.
+    s = with_changes(load_scenario(SCENARIOS / "contact_press.yaml"), {
+        "controller.law": "KD", "environment[0].contact_model": "hydroelastic", "environment[0].hydroelastic_modulus": 1e6})
+    sig = simulate(s)
+    Fn, p = normal_force(sig["Fc"], sig["nc"])[-1], sig["penetration"][-1]
+    assert p > 1e-3  # softer than the point-contact wall: millimetres, not tenths
+    assert Fn == pytest.approx(1e3 * (0.02 - p), rel=1e-3)
