@@ -116,14 +116,14 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     colors = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
     md = ["| law | stable | largest abs(z) | mode: frequency [Hz], damping ratio |", "|---|---|---|---|"]
     for law in laws:
-        s = with_changes(scenario, {"controller.law": law})
-        linear = linear_loop(s)
+        r = resolve(with_changes(scenario, {"controller.law": law}))
+        linear = linear_loop(r)
         if linear is None:
             from ..core.errors import ConfigError
 
-            raise ConfigError("robot", s.robot, "a robot that gives its inertia (the 3-PUU) for the linear analysis")
+            raise ConfigError("robot", r.scenario.robot, "a robot that gives its inertia (the 3-PUU) for the linear analysis")
         loop, M_x = linear
-        g = resolve(s).gains
+        g = r.gains
         Z = loop.rendered_impedance(w)[:, 0]
         # The controller's part: Z - M_xx (j w)^2, against K + D s + HD s^alpha.
         ctrl = Z + M_x[0, 0] * w**2
@@ -142,7 +142,7 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
         measured = {}
         if measure:
             for f in frequencies_hz:
-                zm = measure_impedance(s, f, amplitude_N)
+                zm = measure_impedance(r.scenario, f, amplitude_N)
                 zp = loop.rendered_impedance([2 * math.pi * f])[0, 0]
                 measured[f] = (zm, zp)
                 z_rows.append([law, f, abs(zm), math.degrees(np.angle(zm)), abs(zp), math.degrees(np.angle(zp))])

@@ -89,15 +89,11 @@ def run_all(scenarios, jobs=None, progress=True, pool=None):
 def write_run_scenarios(folder: Path, results) -> None:
     """Every run's scenario as it ran (``kdhd-drake run`` runs it again), one YAML file per run,
     named after the scenario and a hash of the whole of it."""
-    import hashlib
-
-    from ..scenario.schema import dump_scenario
+    from ..scenario.schema import dump_scenario, scenario_hash
 
     folder.mkdir()
     for key, sig in sorted(results.items()):
-        text = dump_scenario(sig.scenario)
-        digest = hashlib.sha256(text.encode()).hexdigest()[:10]
-        atomic_write_text(folder / f"{sig.scenario.name}-{digest}.yaml", text)
+        atomic_write_text(folder / f"{sig.scenario.name}-{scenario_hash(sig.scenario)}.yaml", dump_scenario(sig.scenario))
 
 
 def table3_rows(reading, results, transform=None):

@@ -75,10 +75,11 @@ def is_threshold_metric(name: str) -> bool:
     return name.rsplit(".", 1)[-1].startswith(("ts_", "ts3_", "settling_time", "first_contact", "bounces"))
 
 
-def extrapolated_metrics(coarse_sig, fine_sig) -> dict:
-    """Every scalar metric of a run at h and at h/2 (or at two CENIC accuracies), extrapolated to
-    the limit with its error estimate (:func:`~kdhd_drake.core.extrapolation.extrapolate_metrics`)."""
-    a, b = scalar_metrics(run_metrics(coarse_sig)), scalar_metrics(run_metrics(fine_sig))
+def extrapolated_metrics(coarse: dict, fine: dict) -> dict:
+    """Every scalar metric of the :func:`run_metrics` of a run at h and at h/2 (or at two CENIC
+    accuracies), extrapolated to the limit with its error estimate
+    (:func:`~kdhd_drake.core.extrapolation.extrapolate_metrics`)."""
+    a, b = scalar_metrics(coarse), scalar_metrics(fine)
     # Not metrics of the motion: the analytic value, and the closure diagnostics (second order in h).
     skip = ("duration_s", "static_displacement_expected_mm", "max_closure_error_m", "max_platform_rotation_rad")
     a = {k: v for k, v in a.items() if not k.startswith(skip)}
@@ -101,14 +102,9 @@ def steady_state_summary(sig) -> str:
             f"analytic {np.round(expected * 1e3, 4)} mm")
 
 
-def write_run(sig, out_dir, fine_sig=None) -> Path:
-    """Write a run's scenario (as it ran, every key: ``kdhd-drake run`` runs it again), signals,
-    metrics and plot into ``out_dir``. With ``fine_sig`` (the same scenario at h/2), metrics.json
-    also holds every metric extrapolated to the limit with its error estimate."""
-    from .plotting import plot_run
-
-    out = ensure_writable_dir(out_dir)
-    header, table = sig.columns()
+def run_and_extrapolated_metrics(sig, fine_sig=None) -> dict:
+    """:func:`run_metrics`; with ``fine_sig`` (the same scenario at h/2, or at a tenth of CENIC's
+    accuracy) also "extrapolated": every metric at the limit with its error estimate."""
     metrics = run_metrics(sig)
     if fine_sig is not None:
         metrics["extrapolated"] = {
@@ -116,10 +112,21 @@ def write_run(sig, out_dir, fine_sig=None) -> Path:
                       if sig.scenario.plant_config.time_step > 0 else
                       "two CENIC accuracies a and a/10: the tighter run's value, error |m(a/10) - m(a)|",
             "coarse": _run_label(sig.scenario), "fine": _run_label(fine_sig.scenario),
-            "metrics": extrapolated_metrics(sig, fine_sig)}
+            "metrics": extrapolated_metrics(metrics, run_metrics(fine_sig))}
         if sig.scenario.plant_config.time_step == 0:  # no order in the accuracy to extrapolate with
             for v in metrics["extrapolated"]["metrics"].values():
                 v["limit"], v["extrapolated"] = v["fine"], False
+    return metrics
+
+
+def write_run(sig, out_dir, metrics=None) -> Path:
+    """Write a run's scenario (as it ran, every key: ``kdhd-drake run`` runs it again), signals,
+    ``metrics`` (default :func:`run_metrics`) and plot into ``out_dir``."""
+    from .plotting import plot_run
+
+    out = ensure_writable_dir(out_dir)
+    header, table = sig.columns()
+    metrics = run_metrics(sig) if metrics is None else metrics
     atomic_write_text(out / "scenario.yaml", dump_scenario(sig.scenario))
     write_csv(out / "signals.csv", header, table.tolist())
     write_json(out / "metrics.json", metrics)
@@ -138,9 +145,8 @@ def run_scenario_file(path, out_dir, extrapolate: bool = False) -> Path:
     scenario = load_scenario(path)
     sig = simulate(scenario)
     fine = simulate(refined(scenario)) if extrapolate else None
-    out = write_run(sig, out_dir, fine)
+    metrics = run_and_extrapolated_metrics(sig, fine)
+    out = write_run(sig, out_dir, metrics)
     if fine is not None:
-        import json
-
-        print(extrapolation_table(json.loads((out / "metrics.json").read_text())["extrapolated"]["metrics"]))
+        print(extrapolation_table(metrics["extrapolated"]["metrics"]))
     return out

@@ -23,7 +23,6 @@ Rows: the axis values, ``hash`` (of the whole resolved scenario, as YAML), ``sta
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -32,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError, KdhdError, SimulationHealthError, WorkspaceError
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, load_scenario_text, with_changes
+from ..scenario.schema import Scenario, dump_scenario, load_scenario, load_scenario_text, scenario_hash, with_changes
 from .backends import Progress, make_backend
 from .outputs import atomic_write_bytes, ensure_writable_dir, write_csv
 
@@ -157,11 +156,6 @@ def spec_from_dict(data: dict, folder: Path = Path(".")) -> SweepSpec:
                      pareto, group_by)
 
 
-def scenario_hash(scenario: Scenario) -> str:
-    """The identity of a run: a hash of the whole scenario as YAML (every key, defaults included)."""
-    return hashlib.sha256(dump_scenario(scenario).encode()).hexdigest()[:16]
-
-
 def select_metrics(all_metrics: dict, wanted) -> dict:
     """The metrics named in ``wanted``, by exact name or as a prefix (``table3`` -> ``table3.*``)."""
     return {k: v for k, v in all_metrics.items()
@@ -179,10 +173,10 @@ def run_point(task) -> dict:
     t0 = time.perf_counter()
     try:
         s = load_scenario_text(text, source="sweep point")
-        sig = simulate(s)
-        row = select_metrics(scalar_metrics(run_metrics(sig)), wanted)
+        metrics = run_metrics(simulate(s))
+        row = select_metrics(scalar_metrics(metrics), wanted)
         if extrapolate:
-            ex = extrapolated_metrics(sig, simulate(refined(s)))
+            ex = extrapolated_metrics(metrics, run_metrics(simulate(refined(s))))
             for k, v in ex.items():
                 if k in row:
                     row[k + ":limit"], row[k + ":error"] = v["limit"], v["error"]

@@ -15,7 +15,7 @@ import numpy as np
 from .errors import ConfigError
 
 
-def _per_joint(values, n: int, name: str, unit: str) -> np.ndarray:
+def per_joint(values, n: int, name: str, unit: str) -> np.ndarray:
     """One non-negative finite value per joint: ``[]`` -> zeros, a single value -> all joints."""
     v = np.asarray(values if values is not None else [], dtype=float).ravel()
     if v.size == 0:
@@ -111,11 +111,11 @@ class ActuatorLimits:
 
 def encoder_model(resolution, sigma, filter_time_constant, Ts, seed, num_q, max_samples) -> EncoderModel:
     """An EncoderModel from scenario values (per-joint lists or one value), checked."""
-    return EncoderModel(_per_joint(resolution, num_q, "sensors.resolution_m", "m per count"),
-                        _per_joint(sigma, num_q, "sensors.noise_sigma_m", "m"), float(filter_time_constant), Ts,
+    return EncoderModel(per_joint(resolution, num_q, "sensors.resolution_m", "m per count"),
+                        per_joint(sigma, num_q, "sensors.noise_sigma_m", "m"), float(filter_time_constant), Ts,
                         int(seed), max_samples)
 
 
 def actuator_limits(force_limit, slew_rate_limit, Ts, num_q) -> ActuatorLimits:
-    return ActuatorLimits(_per_joint(force_limit, num_q, "actuators.force_limit_N", "N"),
-                          _per_joint(slew_rate_limit, num_q, "actuators.slew_rate_limit_N_per_s", "N/s"), Ts)
+    return ActuatorLimits(per_joint(force_limit, num_q, "actuators.force_limit_N", "N"),
+                          per_joint(slew_rate_limit, num_q, "actuators.slew_rate_limit_N_per_s", "N/s"), Ts)

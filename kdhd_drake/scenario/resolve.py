@@ -156,10 +156,10 @@ def fractional_filter(c, num_x: int):
 
 
 def _check_friction(f, num_q: int) -> None:
-    from ..core.hardware import _per_joint
+    from ..core.hardware import per_joint
 
-    _per_joint(f.actuated_viscous, num_q, "friction.actuated_viscous", "N s/m or N m s/rad")
-    coulomb = _per_joint(f.actuated_coulomb, num_q, "friction.actuated_coulomb", "N or N m")
+    per_joint(f.actuated_viscous, num_q, "friction.actuated_viscous", "N s/m or N m s/rad")
+    coulomb = per_joint(f.actuated_coulomb, num_q, "friction.actuated_coulomb", "N or N m")
     if not (isinstance(f.passive_viscous, (int, float)) and f.passive_viscous >= 0):
         raise ConfigError("friction.passive_viscous", f.passive_viscous, "a damping >= 0 [N m s/rad]")
     if np.any(coulomb > 0) and not f.coulomb_velocity > 0:

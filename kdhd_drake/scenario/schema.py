@@ -344,6 +344,13 @@ def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[S
     return scenario
 
 
+def scenario_hash(scenario: Scenario) -> str:
+    """The identity of a run: a hash of the whole scenario as YAML (every key, defaults included)."""
+    import hashlib
+
+    return hashlib.sha256(dump_scenario(scenario).encode()).hexdigest()[:16]
+
+
 def dump_scenario(scenario: Scenario) -> str:
     """The scenario as YAML (every key, defaults included): ``load_scenario_text`` gives it back."""
     from pydrake.common.yaml import yaml_dump_typed

@@ -1,12 +1,11 @@
 """Bad input, unhealthy simulations, safe outputs and determinism."""
 
-import hashlib
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 from conftest import SCENARIOS
+from helpers import signals_digest
 
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
@@ -139,11 +138,6 @@ def test_interrupted_reproduce_leaves_the_old_results(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 
 
-def _digest(sig):
-    header, table = sig.columns()
-    return hashlib.sha256(np.ascontiguousarray(table).tobytes()).hexdigest()
-
-
 DIGEST_SCRIPT = """
 import hashlib, numpy as np
 from kdhd_drake.scenario import cases
@@ -155,7 +149,7 @@ print(hashlib.sha256(np.ascontiguousarray(sig.columns()[1]).tobytes()).hexdigest
 
 def test_same_scenario_gives_bit_identical_signals_in_one_and_two_processes():
     s = cases.with_changes(cases.case_b("KDHD"), duration=0.5)
-    a, b = _digest(simulate(s)), _digest(simulate(s))
+    a, b = signals_digest(simulate(s)), signals_digest(simulate(s))
     assert a == b
     other = subprocess.run([sys.executable, "-c", DIGEST_SCRIPT], capture_output=True, text=True, check=True)
     assert other.stdout.strip() == a

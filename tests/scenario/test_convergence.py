@@ -7,12 +7,11 @@ import math
 import numpy as np
 import pytest
 from conftest import SCENARIOS
+from test_steady_state import _expected
 
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.extrapolation import observed_order, richardson_first_order
-from kdhd_drake.core.fractional import gl_weight_sum
-from kdhd_drake.core.impedance import half_damping_from_psi, principal_to_world
 from kdhd_drake.core.metrics import integral_absolute_error, total_effort
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.resolve import resolve
@@ -56,13 +55,6 @@ def test_extrapolations_from_coarse_and_fine_steps_agree(metrics_by_step):
 def _cenic(s, accuracy=1e-6):
     return with_changes(s, {"plant_config.time_step": 0.0, "simulator_config.integration_scheme": "cenic",
                             "simulator_config.accuracy": accuracy, "simulator_config.max_step_size": s.controller.Ts})
-
-
-def _expected(law, k_P, R_WP, F, n=10, Ts=0.005, m=5.0, psi=1.4266):
-    K = principal_to_world(k_P, R_WP)
-    if law == "KDHD":
-        K = K + gl_weight_sum(0.5, n) / math.sqrt(Ts) * principal_to_world(half_damping_from_psi(np.asarray(k_P), m, psi), R_WP)
-    return np.linalg.solve(K, F)
 
 
 C45 = math.sqrt(2) / 2

@@ -1,10 +1,10 @@
 """Hardware in the loop of the simulation: encoders, noise, actuator limits, friction, computation
 delay, against values derived here (closed forms, power balance)."""
 
-import hashlib
 
 import numpy as np
 import pytest
+from helpers import first_motion_time, signals_digest
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -13,17 +13,13 @@ from kdhd_drake.core.fractional import gl_weights
 from kdhd_drake.core.puu3_kinematics import jacobian
 from kdhd_drake.robots.puu3 import add_3puu, add_slider_sensors, set_platform_position
 from kdhd_drake.scenario import cases
-from kdhd_drake.scenario.diagram import add_coulomb_friction, build_diagram
+from kdhd_drake.scenario.diagram import add_coulomb_friction
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.run import make_simulator, simulate
+from kdhd_drake.scenario.run import simulate
 from kdhd_drake.scenario.schema import FrictionConfig, with_changes
 from kdhd_drake.systems.wrench_source import WrenchSource, step_wrench
 
 ENCODER = {"sensors.resolution_m": [1e-6], "sensors.noise_sigma_m": [0.5e-6], "sensors.seed": 7}
-
-
-def _digest(sig):
-    return hashlib.sha256(np.ascontiguousarray(sig.columns()[1]).tobytes()).hexdigest()
 
 
 def test_measured_q_is_whole_counts_of_the_resolution():
@@ -47,8 +43,8 @@ def test_applied_effort_never_exceeds_the_force_and_slew_limits():
 
 def test_same_seed_same_run_another_seed_another_run():
     s = with_changes(cases.case_b("KDHD"), dict(ENCODER, duration=0.5))
-    a, b = _digest(simulate(s)), _digest(simulate(s))
-    c = _digest(simulate(with_changes(s, {"sensors.seed": 8})))
+    a, b = signals_digest(simulate(s)), signals_digest(simulate(s))
+    c = signals_digest(simulate(with_changes(s, {"sensors.seed": 8})))
     assert a == b and a != c
 
 
@@ -59,7 +55,7 @@ def test_everything_off_explicitly_is_todays_run_bit_for_bit():
                               "actuators.force_limit_N": [0.0], "actuators.slew_rate_limit_N_per_s": [0.0],
                               "friction.actuated_viscous": [0.0], "friction.passive_viscous": 0.0,
                               "friction.actuated_coulomb": [0.0]})
-    assert _digest(simulate(base)) == _digest(simulate(off))
+    assert signals_digest(simulate(base)) == signals_digest(simulate(off))
 
 
 @pytest.mark.parametrize("law", ["KD", "KDHD"])
@@ -134,25 +130,9 @@ def test_coulomb_slider_friction_balances_the_force_while_sliding():
     np.testing.assert_allclose(jacobian(x).T @ (c * q_dot + Fc * np.sign(q_dot)), F, rtol=0.01)
 
 
-def _first_motion_time(delay):
-    s = with_changes(cases.case_a("I", "KD", 0.5), {"controller.computation_delay": delay, "duration": 0.05})
-    h = build_diagram(s)
-    sim = make_simulator(h)
-    pctx = h.robot.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    set_platform_position(h.robot, pctx, np.array(s.trajectory.start_W) + [0.0, 0.0, -0.01])
-    sim.Initialize()
-    dt = s.plant_config.time_step
-    for step in range(1, 40):
-        sim.AdvanceTo(step * dt)
-        if np.max(np.abs(h.robot.plant.GetVelocities(pctx))) > 1e-6:
-            return (step - 1) * dt
-    return None
-
-
 def test_computation_delay_shifts_the_first_action_by_exactly_the_delay():
-    assert _first_motion_time(0.0) == pytest.approx(0.0)
-    assert _first_motion_time(0.002) == pytest.approx(0.002)
-    assert _first_motion_time(0.004) == pytest.approx(0.004)
+    for d in (0.0, 0.002, 0.004):
+        assert first_motion_time({"controller.computation_delay": d}) == pytest.approx(d)
 
 
 @pytest.mark.parametrize("changes, key", [

@@ -3,14 +3,14 @@
 
 import numpy as np
 import pytest
+from helpers import first_motion_time
 
 from kdhd_drake.core.control import ImpedanceControlLaw, Puu3Kinematics
 from kdhd_drake.core.errors import ConfigError
-from kdhd_drake.robots.puu3 import set_platform_position
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.diagram import build_diagram
 from kdhd_drake.scenario.resolve import controller_gains as gains_of
-from kdhd_drake.scenario.run import make_simulator, simulate
+from kdhd_drake.scenario.run import simulate
 from kdhd_drake.systems.impedance_controller import ImpedanceController
 
 # The two plant kinds: SAP's discrete 1 ms step, and a continuous plant integrated by CENIC.
@@ -34,29 +34,12 @@ def test_logged_effort_is_the_pure_law_replayed_on_logged_measurements(law, plan
     assert np.max(np.abs(sig["tau"])) > 5.0  # the run really moved
 
 
-def _first_motion_time(delay, plant="discrete"):
-    # A step error at t = 0: the reference starts 1 cm away from the platform.
-    s = cases.with_changes(cases.case_a("I", "KD", 0.5), PLANTS[plant], controller__actuation_delay_samples=delay,
-                           duration=0.05)
-    h = build_diagram(s)
-    sim = make_simulator(h)  # the scenario's SimulatorConfig (CENIC for the continuous plant)
-    ctx = sim.get_mutable_context()
-    plant_ctx = h.robot.plant.GetMyMutableContextFromRoot(ctx)
-    set_platform_position(h.robot, plant_ctx, np.array(s.trajectory.start_W) + [0.0, 0.0, -0.01])
-    sim.Initialize()
-    dt = s.plant_config.time_step or 1e-4  # the plant's step; for a continuous plant, a 0.1 ms probe
-    for step in range(1, 200):
-        sim.AdvanceTo(step * dt)
-        if np.max(np.abs(h.robot.plant.GetVelocities(plant_ctx))) > 1e-6:  # not round-off
-            return (step - 1) * dt  # the effort acted during the step (or probe interval) that ended here
-    return None
 
 
 @pytest.mark.parametrize("plant", list(PLANTS))
 def test_effort_of_sample_k_acts_from_t_k_and_delay_shifts_it_by_whole_samples(plant):
-    assert _first_motion_time(0, plant) == pytest.approx(0.0)
-    assert _first_motion_time(1, plant) == pytest.approx(0.005)
-    assert _first_motion_time(2, plant) == pytest.approx(0.010)
+    for m, t in ((0, 0.0), (1, 0.005), (2, 0.010)):
+        assert first_motion_time(dict(PLANTS[plant], **{"controller.actuation_delay_samples": m})) == pytest.approx(t)
 
 
 def test_bad_delay_is_rejected():
