@@ -11,7 +11,11 @@ Prints Markdown tables of:
 5. each robot (case A on the 3-PUU, case A in six coordinates on the Stewart platform, a 5 s
    arm_reorient on the Panda; 1 ms plant steps): the run against the same plant driven by a C++
    TrajectorySource replaying the run's own efforts (no controller, no Python), as a ratio in one
-   run, and the pure law's cost per sample (``--robots-only``: this table alone).
+   run, and the pure law's cost per sample (``--robots-only``: this table alone); then case A at
+   three plant steps against two ceilings: the same run with its law replaced by a table look-up of
+   its own outputs (what any faster law in the same Python sample could reach), then also without
+   the health check and without the loggers: the time per sample of the law, the check, the loggers
+   and the rest, and the time per sample the goal would leave the law.
 Each time is the best of several runs (the machine is shared; the spread is reported).
 """
 
@@ -27,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from kdhd_drake.app.cli import script_parser
+from kdhd_drake.core.control import ControllerOutput
 
 
 def _best_of(fn, repeat=3):
@@ -166,14 +171,30 @@ def _advance_time(r) -> float:
     return time.perf_counter() - t0
 
 
-def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | None = None):
-    """(controller run [s], plant alone replaying its efforts [s], pure law per sample [us]) of a
-    shipped scenario's run (at ``plant_step`` [s] if given), best of ``repeat``."""
+def _replay_time(r, sig) -> float:
+    """Wall time [s] of AdvanceTo of the run's plant alone, driven by a C++ TrajectorySource
+    replaying the run's own efforts ``sig["tau"]`` (no controller, no Python)."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
 
+    builder = DiagramBuilder()
+    handles = r.robot.add_plant(builder, r.scenario.plant_config)
+    src = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(sig.t, sig["tau"].T)))
+    builder.Connect(src.get_output_port(), handles.actuation_input_port)
+    sim = Simulator(builder.Build())
+    r.robot.set_start(handles, handles.plant.GetMyMutableContextFromRoot(sim.get_mutable_context()),
+                      r.reference.value(0.0).ravel())
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(r.end_time)
+    return time.perf_counter() - t0
+
+
+def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | None = None):
+    """(controller run [s], plant alone replaying its efforts [s], pure law per sample [us]) of a
+    shipped scenario's run (at ``plant_step`` [s] if given), best of ``repeat``."""
     from kdhd_drake.scenario.cases import shipped_scenario
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
@@ -183,21 +204,8 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
     r = resolve(s)
     sig = simulate(r)
 
-    def replayed():
-        builder = DiagramBuilder()
-        handles = r.robot.add_plant(builder, s.plant_config)
-        src = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(sig.t, sig["tau"].T)))
-        builder.Connect(src.get_output_port(), handles.actuation_input_port)
-        sim = Simulator(builder.Build())
-        r.robot.set_start(handles, handles.plant.GetMyMutableContextFromRoot(sim.get_mutable_context()),
-                          r.reference.value(0.0).ravel())
-        sim.Initialize()
-        t0 = time.perf_counter()
-        sim.AdvanceTo(s.end_time)
-        return time.perf_counter() - t0
-
     run = min(_advance_time(r) for _ in range(repeat))
-    plant = min(replayed() for _ in range(repeat))
+    plant = min(_replay_time(r, sig) for _ in range(repeat))
     law = r.law
     q = sig["q"][10]
     x_d = sig["xd"][10]
@@ -205,6 +213,58 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
     state = law.step(np.zeros(law.state_size), False, q, x_d, q_dot)[0]
     per = min(timeit.repeat(lambda: law.step(state, True, q, x_d, q_dot), number=500, repeat=3)) / 500
     return run, plant, per * 1e6
+
+
+class _LookedUpLaw:
+    """The run's own law with its work replaced by a table look-up of what it computed in the run:
+    the same diagram, controller system, health check and loggers, a law that costs (almost) nothing."""
+
+    def __init__(self, law, sig):
+        self._law = law
+        self._rows = [ControllerOutput(tau=sig["tau"][k], x=sig["x"][k], e=sig["e"][k], e_dot=sig["edot"][k],
+                                       e_frac=sig["efrac"][k]) for k in range(len(sig.t))]
+        self._k = 0
+
+    def __getattr__(self, name):
+        return getattr(self._law, name)
+
+    def step(self, state, started, q, x_d, q_dot=None, x_d_dot=None):
+        out = self._rows[min(self._k, len(self._rows) - 1)]
+        self._k += 1
+        return state, out
+
+
+def ceilings(name: str, duration: float, plant_step: float | None = None, repeat=3):
+    """Where a run's time goes beyond its plant's, best of ``repeat`` each, one process: (plant alone
+    [s], project run [s], the run with its law looked up [s], the same without the health check
+    (checked once, at the start) [s], and also without the five loggers [s]). The differences are the
+    law's share, the check's, the loggers', and the rest (the controller system's Python sample
+    around its law, the other systems): what any faster law in the same Python sample could remove."""
+    import dataclasses
+    from unittest import mock
+
+    from kdhd_drake.scenario import diagram
+    from kdhd_drake.scenario.cases import shipped_scenario
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.run import simulate
+    from kdhd_drake.scenario.schema import with_changes
+
+    changes = {"duration": duration, **({"plant_config.time_step": plant_step} if plant_step else {})}
+    r = resolve(with_changes(shipped_scenario(name), changes))
+    sig = simulate(r)
+    unchecked = resolve(with_changes(shipped_scenario(name), dict(changes, **{"health.check_period": 1e3})))
+
+    def looked_up(res):
+        return _advance_time(dataclasses.replace(res, law=_LookedUpLaw(res.law, sig)))
+
+    def no_loggers():  # the same diagram with LogVectorOutput adding nothing (the run alone needs no log)
+        with mock.patch.object(diagram, "LogVectorOutput", lambda *args, **kwargs: None):
+            return looked_up(unchecked)
+
+    times = [min(_replay_time(r, sig) for _ in range(repeat)), min(_advance_time(r) for _ in range(repeat)),
+             min(looked_up(r) for _ in range(repeat)), min(looked_up(unchecked) for _ in range(repeat)),
+             min(no_loggers() for _ in range(repeat))]
+    return tuple(times)
 
 
 def reproduce_time(extrapolate=True):
@@ -238,6 +298,16 @@ def main(argv=None):
     for h in (float(v) for v in args.plant_steps.split(",") if v.strip()):
         run, plant, _ = robot_benchmark("case_a", 7.0, plant_step=h)
         print(f"| {h * 1e3:g} ms | {plant / run:.2f} |")
+    print("\n| case A (7 s, 1400 samples), plant step | plant alone | project run (ratio) | its law looked up "
+          "(same diagram, check, loggers) | and no health check | and no loggers | per sample: law, check, loggers, "
+          "rest | goal | time per sample the goal leaves the law |\n|---|---|---|---|---|---|---|---|---|")
+    for h, goal in ((0.001, 0.85), (0.0005, 0.75), (0.0025, 0.75)):
+        plant, run, looked, unchecked, bare = ceilings("case_a", 7.0, plant_step=h, repeat=5)
+        per = [(a - b) / 1400 * 1e6 for a, b in ((run, looked), (looked, unchecked), (unchecked, bare), (bare, plant))]
+        budget = (plant / goal - looked) / 1400 * 1e6
+        print(f"| {h * 1e3:g} ms | {plant:.2f} s | {run:.2f} s ({plant / run:.2f}) | {looked:.2f} s ({plant / looked:.2f}) "
+              f"| {unchecked:.2f} s ({plant / unchecked:.2f}) | {bare:.2f} s ({plant / bare:.2f}) "
+              f"| {', '.join(f'{v:.0f}' for v in per)} µs | {goal:.2f} | {budget:.0f} µs |")
     print()
     for label, name, duration in ROBOT_RUNS[:2]:
         rows, total = python_profile(name, duration)

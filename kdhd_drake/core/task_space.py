@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -57,16 +58,16 @@ class TaskSpace:
         if self.size not in (1, 2, 3) or (self.size != 3 and self.name != "translation"):
             raise ConfigError("task space size", self.size, "1, 2 or 3 coordinates of a translation")
 
-    @property
+    @cached_property  # (read at every sample: computed once)
     def selection(self) -> tuple:
         return {"translation": (3, 4, 5)[:self.size], "schoenflies": (3, 4, 5, 2), "pose": (0, 1, 2, 3, 4, 5)}[self.name]
 
-    @property
+    @cached_property  # (read at every sample: computed once)
     def num_e(self) -> int:
         """Size of the error, twist, wrench and gains."""
         return len(self.selection)
 
-    @property
+    @cached_property  # (read at every sample: computed once)
     def pose_size(self) -> int:
         """Size of the pose x (the reference x_d, the forward kinematics)."""
         return {"translation": self.size, "schoenflies": 4, "pose": 7}[self.name]
@@ -96,9 +97,8 @@ class TaskSpace:
 
     def error(self, x_d, x) -> np.ndarray:
         """e = x_d (-) x: the desired pose relative to the measured one, W frame."""
-        x_d, x = np.asarray(x_d, dtype=float), np.asarray(x, dtype=float)
         if self.name == "translation":
-            return x_d - x
+            return np.subtract(x_d, x, dtype=float)
         if self.name == "schoenflies":
             e = x_d - x
             e[3] = wrap_angle(e[3])

@@ -20,6 +20,7 @@ JOINT_DIAGNOSTICS = ("q_used", "effort_commanded")
 
 
 _ONE = np.ones(1)
+_SUCCEEDED = EventStatus.Succeeded()  # (made once: every sample returns it)
 
 
 class ImpedanceController(LeafSystem):
@@ -126,7 +127,7 @@ class ImpedanceController(LeafSystem):
     def _sample(self, context, state):
         law = self._law
         discrete_state = state.get_mutable_discrete_state()
-        started = context.get_discrete_state(self._started).value()[0] > 0
+        started = context.get_discrete_state(self._started).GetAtIndex(0) > 0
         history = context.get_discrete_state(self._history).value()
         q_dot = x_d_dot = None
         if self._use_q_dot:
@@ -181,8 +182,9 @@ class ImpedanceController(LeafSystem):
         discrete_state.get_mutable_vector(target).SetFromVector(applied)
         discrete_state.get_mutable_vector(self._diag).SetFromVector(
             np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac, q, out.tau]))
-        discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)  # (an array: a list costs 4 us to convert)
-        return EventStatus.Succeeded()
+        if not started:  # (the state on entry is a copy of the context's: later samples keep the 1)
+            discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
+        return _SUCCEEDED
 
     def _apply_ready(self, context, state):
         """t_k + d: the effort of sample k reaches the plant."""
