@@ -99,6 +99,7 @@ class TaskSpace:
         """e = x_d (-) x: the desired pose relative to the measured one, W frame."""
         if self.name == "translation":
             return np.subtract(x_d, x, dtype=float)
+        x_d, x = np.asarray(x_d, dtype=float), np.asarray(x, dtype=float)
         if self.name == "schoenflies":
             e = x_d - x
             e[3] = wrap_angle(e[3])

@@ -81,3 +81,15 @@ def test_pose_task_space_orders_rotation_first_like_drake():
     np.testing.assert_allclose(task.generalized_force([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]), [4, 5, 6, 1, 2, 3])
     scara = TaskSpace("schoenflies")
     np.testing.assert_allclose(scara.generalized_force([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]), [1, 2, 3, 6])
+
+
+@pytest.mark.parametrize("name, x_d, x, expected", [
+    ("translation", [0.1, 0.2, 0.3], [0.0, 0.25, 0.3], [0.1, -0.05, 0.0]),
+    ("schoenflies", [0.0, 0.0, 0.1, 3.0], [0.0, 0.0, 0.0, -3.0], [0.0, 0.0, 0.1, 6.0 - 2 * math.pi]),  # yaw wrapped
+    ("pose", [1.0, 0.0, 0.0, 0.0, 0.1, 0.2, 0.3], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0, 0, 0, 0.1, 0.2, 0.3]),
+])
+def test_error_takes_plain_lists_in_every_task_space(name, x_d, x, expected):
+    task = TaskSpace(name)
+    e = task.error(x_d, x)
+    assert isinstance(e, np.ndarray) and e.shape == (task.num_e,)
+    np.testing.assert_allclose(e, expected, atol=1e-15)
