@@ -194,31 +194,25 @@ class Session:
         ``include_current_sample``: also the last sample taken, whose controller signals the
         loggers record only at the next sample (read from the controller's outputs, which come
         from its state)."""
+        from ..scenario.diagram import controller_signals
+
         logs = {k: lg.FindLog(self.ctx) for k, lg in self.handles.loggers.items()}
-        kin = self.r.law.kinematics
-        q = logs["q"].data().T
-        diag = logs["diagnostics"].data().T[1:]
-        tau = logs["tau"].data().T[1:]
-        t = logs["q"].sample_times()
-        if include_current_sample and len(q) > len(tau):
+        current = None
+        if include_current_sample:
             ctrl = self.handles.controller
             cctx = ctrl.GetMyContextFromRoot(self.ctx)
-            diag = np.vstack([diag, ctrl.GetOutputPort("diagnostics").Eval(cctx)])
-            tau = np.vstack([tau, ctrl.GetOutputPort("actuation").Eval(cctx)])
-        n = min(len(q), len(tau))
-        off = np.cumsum([0, kin.num_x, kin.num_x, kin.num_e, kin.num_e, kin.num_e])
-        out = {"t": t[:n], "q": q[:n], "tau": tau[:n], "plant_state": logs["state"].data().T[:n]}
-        for j, name in enumerate(("xd", "x", "e", "edot", "efrac")):
-            out[name] = diag[:n, off[j]:off[j + 1]]
+            current = (ctrl.GetOutputPort("diagnostics").Eval(cctx), ctrl.GetOutputPort("actuation").Eval(cctx))
+        out = controller_signals(logs, self.r.law.kinematics, current)
+        out["plant_state"] = logs["state"].data().T[:len(out["t"])]
         return out
 
     def now(self) -> dict:
         """What the page shows: the current error, effort, and the external wrench and where it acts."""
+        from ..scenario.diagram import split_diagnostics
+
         ctrl = self.handles.controller
         cctx = ctrl.GetMyContextFromRoot(self.ctx)
-        kin = self.r.law.kinematics
-        diag = ctrl.GetOutputPort("diagnostics").Eval(cctx)
-        e = diag[2 * kin.num_x:2 * kin.num_x + kin.num_e]
+        e = split_diagnostics(ctrl.GetOutputPort("diagnostics").Eval(cctx)[None], self.r.law.kinematics)["e"][0]
         X_WB = self.handles.robot.plant.EvalBodyPoseInWorld(self.plant_ctx, self.wrench_body)
         return {"e": e, "tau": ctrl.GetOutputPort("actuation").Eval(cctx), "wrench_W": self.wrench_W.copy(),
                 "p_W": X_WB.multiply(np.asarray(self.p_BoBq_B, dtype=float))}
@@ -237,11 +231,10 @@ def replay(session_log: dict) -> Session:
 
     s = Session(load_scenario_text(session_log["scenario"], source="session"))
     changes = sorted(session_log["changes"], key=lambda c: c["t"])
-    i = 0
-    n = int(round(session_log["duration_s"] / s.r.Ts))
-    for _ in range(n):
-        while i < len(changes) and changes[i]["t"] <= s.t + 1e-12:
-            c = changes[i]
+
+    def apply_due():  # before each sample, the changes taken at it
+        while changes and changes[0]["t"] <= s.t + 1e-12:
+            c = changes.pop(0)
             if c["key"] == "target":
                 s.set_target(c["value"])
             elif c["key"] == "wrench_W":
@@ -252,9 +245,8 @@ def replay(session_log: dict) -> Session:
                 s.reset()
             else:
                 s.set_gain(c["key"], c["value"])
-            i += 1
-        s.sim.AdvanceTo(s.t + 0.5 * s.r.Ts)
-        s.k += 1
+
+    s.advance(session_log["duration_s"], poll=apply_due)
     return s
 
 

@@ -50,8 +50,6 @@ def _timed(fn, *args):
     return out, time.perf_counter() - t0
 
 
-
-
 def worker_pool(jobs=None):
     """The package's worker pool (:func:`~kdhd_drake.app.backends.process_pool`) of ``jobs`` workers
     (default: all cores), or None for one job (run here)."""

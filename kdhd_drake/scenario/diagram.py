@@ -17,7 +17,7 @@ from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, MatrixGain,
 
 from ..robots.base import RobotHandles
 from ..systems.contact_sensor import ContactSensor
-from ..systems.impedance_controller import ImpedanceController
+from ..systems.impedance_controller import DIAGNOSTICS, JOINT_DIAGNOSTICS, ImpedanceController, diagnostics_layout
 from ..systems.wrench_source import WrenchSource, step_wrench
 from .resolve import ResolvedScenario, resolve
 
@@ -254,6 +254,32 @@ def add_plant_side(builder, scenario) -> PlantSide:
     return PlantSide(None, r, handles, actuation, q_port, q_dot_port, loggers)
 
 
+# The controller's "diagnostics" (DIAGNOSTICS, then JOINT_DIAGNOSTICS) by the names of a run's signals.
+DIAGNOSTIC_SIGNALS = ("xd", "x", "e", "edot", "efrac")
+JOINT_DIAGNOSTIC_SIGNALS = ("q_used", "tau_cmd")
+
+
+def split_diagnostics(rows, kinematics) -> dict:
+    """Rows of the controller's "diagnostics" as a run's signals by name: xd, x, e, edot, efrac
+    (:data:`DIAGNOSTIC_SIGNALS`), q_used, tau_cmd."""
+    layout = diagnostics_layout(kinematics.num_x, kinematics.num_e, kinematics.num_q)
+    return {short: rows[:, layout[name]] for short, name in
+            zip(DIAGNOSTIC_SIGNALS + JOINT_DIAGNOSTIC_SIGNALS, DIAGNOSTICS + JOINT_DIAGNOSTICS)}
+
+
+def controller_signals(logs: dict, kinematics, current=None) -> dict:
+    """The signals of the loggers ``q``, ``tau`` and ``diagnostics`` (their logs by name) aligned
+    as :func:`~kdhd_drake.scenario.run.simulate` aligns them (row k: sample k; a controller's rows
+    are logged at the next sample): t, q, tau and those of :func:`split_diagnostics`.
+    ``current``: (diagnostics, actuation) of the last sample taken, not logged yet, appended."""
+    q = logs["q"].data().T  # the plant's (or the status's) q of t_k, logged at t_k
+    tau, diag = logs["tau"].data().T[1:], logs["diagnostics"].data().T[1:]
+    if current is not None and len(q) > len(tau):
+        diag, tau = np.vstack([diag, current[0]]), np.vstack([tau, current[1]])
+    n = min(len(q), len(tau))
+    return {"t": logs["q"].sample_times()[:n], "q": q[:n], "tau": tau[:n], **split_diagnostics(diag[:n], kinematics)}
+
+
 @dataclass(eq=False)
 class ControllerSide:
     """The controller as a program (for :mod:`kdhd_drake.app.bridge`): the ImpedanceController and
@@ -268,18 +294,8 @@ class ControllerSide:
     def signals(self, root_context) -> dict:
         """The logged signals, aligned as :func:`~kdhd_drake.scenario.run.simulate` aligns them
         (row k: sample k), from the first sample the controller took."""
-        kin = self.resolved.law.kinematics
-        logs = {k: lg.FindLog(root_context) for k, lg in self.loggers.items()}
-        diag_t = logs["diagnostics"].sample_times()
-        tau, diag = logs["tau"].data().T[1:], logs["diagnostics"].data().T[1:]
-        q = logs["q"].data().T  # the status of t_k, logged at t_k (as the plant's q in a run)
-        n = min(len(q), len(tau))
-        sizes = [kin.num_x, kin.num_x, kin.num_e, kin.num_e, kin.num_e]
-        off = np.cumsum([0] + sizes)
-        out = {"t": diag_t[:n], "q": q[:n], "tau": tau[:n]}
-        for j, name in enumerate(("xd", "x", "e", "edot", "efrac")):
-            out[name] = diag[:n, off[j]:off[j + 1]]
-        return out
+        return controller_signals({k: lg.FindLog(root_context) for k, lg in self.loggers.items()},
+                                  self.resolved.law.kinematics)
 
 
 def add_controller_side(builder, scenario, q_port, q_dot_port) -> ControllerSide:

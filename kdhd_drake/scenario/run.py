@@ -9,14 +9,13 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from ..core.errors import KdhdError, SimulationHealthError
-from .diagram import DiagramHandles, build_diagram
+from .diagram import DiagramHandles, build_diagram, split_diagnostics
 from .resolve import ResolvedScenario, resolve
 from .schema import Scenario
 
 # Signals set by updates at t_k (the controller's; its "diagnostics" port stacks the five below,
 # and the wrench); q and the state come from the plant at t_k.
 CONTROLLER_SIGNALS = ("tau", "diagnostics", "wrench")
-DIAGNOSTIC_SIGNALS = ("xd", "x", "e", "edot", "efrac")
 
 
 @dataclass(eq=False)
@@ -157,12 +156,7 @@ def simulate(scenario, handles: DiagramHandles | None = None) -> Signals:
     rows = lambda k: logs[k][1][(1 if k in CONTROLLER_SIGNALS else 0):][:n]  # noqa: E731
     data = {"tau": rows("tau"), "q": rows("q")}
     kin = r.law.kinematics
-    diag = rows("diagnostics")
-    sizes = [kin.num_x, kin.num_x, kin.num_e, kin.num_e, kin.num_e]  # xd, x: poses; e, edot, efrac
-    offsets = np.cumsum([0] + sizes)
-    data.update({name: diag[:, offsets[j]:offsets[j + 1]] for j, name in enumerate(DIAGNOSTIC_SIGNALS)})
-    nq, j0 = kin.num_q, int(offsets[-1])
-    data["q_used"], data["tau_cmd"] = diag[:, j0:j0 + nq], diag[:, j0 + nq:j0 + 2 * nq]
+    data.update(split_diagnostics(rows("diagnostics"), kin))  # xd, x, e, edot, efrac, q_used, tau_cmd
     if "contact" in logs:  # from the plant's state at t_k, like q
         c = rows("contact")
         data.update(Fc=c[:, :3], nc=c[:, 3:6], penetration=c[:, 6], in_contact=c[:, 7])

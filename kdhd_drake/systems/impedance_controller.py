@@ -19,6 +19,16 @@ DIAGNOSTICS = POSES + ("error", "error_dot", "error_frac")
 JOINT_DIAGNOSTICS = ("q_used", "effort_commanded")
 
 
+
+
+def diagnostics_layout(num_x: int, num_e: int, num_q: int) -> dict:
+    """Where each of :data:`DIAGNOSTICS` and :data:`JOINT_DIAGNOSTICS` lies in the "diagnostics"
+    vector: name -> slice (the poses num_x long, the errors num_e, the joint vectors num_q)."""
+    sizes = [num_x if name in POSES else num_e for name in DIAGNOSTICS] + [num_q] * len(JOINT_DIAGNOSTICS)
+    ends = np.cumsum(sizes).tolist()
+    return {name: slice(end - size, end) for name, size, end in zip(DIAGNOSTICS + JOINT_DIAGNOSTICS, sizes, ends)}
+
+
 _ONE = np.ones(1)
 _SUCCEEDED = EventStatus.Succeeded()  # (made once: every sample returns it)
 
@@ -92,7 +102,8 @@ class ImpedanceController(LeafSystem):
         self._history = self.DeclareDiscreteState(law.state_size)
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None
         self._actuation = self.DeclareDiscreteState(nq)
-        self._diag = self.DeclareDiscreteState(2 * nx + 3 * ne + len(JOINT_DIAGNOSTICS) * nq)
+        layout = diagnostics_layout(nx, ne, nq)
+        self._diag = self.DeclareDiscreteState(layout[JOINT_DIAGNOSTICS[-1]].stop)
         self._started = self.DeclareDiscreteState(1)  # 0 before the first sample, then 1
         self._filtered = self.DeclareDiscreteState(nq) if self._encoder is not None else None
         self._limited = self.DeclareDiscreteState(nq) if self._actuators is not None else None
@@ -113,11 +124,10 @@ class ImpedanceController(LeafSystem):
             self.DeclarePeriodicUnrestrictedUpdateEvent(Ts, computation_delay, self._apply_ready)
         self.DeclareStateOutputPort("actuation", self._actuation)
         self.DeclareStateOutputPort("diagnostics", self._diag)
-        offsets = np.cumsum([0] + [nx if name in POSES else ne for name in DIAGNOSTICS])
-        for k, name in enumerate(DIAGNOSTICS):
-            a, b = int(offsets[k]), int(offsets[k + 1])
+        for name in DIAGNOSTICS:
+            part = layout[name]
             self.DeclareVectorOutputPort(
-                name, b - a, lambda c, o, a=a, b=b: o.SetFromVector(c.get_discrete_state(self._diag).value()[a:b]),
+                name, part.stop - part.start, lambda c, o, part=part: o.SetFromVector(c.get_discrete_state(self._diag).value()[part]),
                 prerequisites_of_calc={self.discrete_state_ticket(self._diag)})
 
     @property
