@@ -141,5 +141,6 @@ def record(path, law="KDHD"):
     record_scenario(path, with_changes(shipped_scenario("arm_reorient"), {"controller.law": law}),
                     camera_W=[0.95, -0.85, 0.75], target_W=[0.25, 0.0, 0.35])
 
+
 if __name__ == "__main__":
     main()

@@ -108,5 +108,6 @@ def record(path, law="KDHD"):
     record_scenario(path, with_changes(shipped_scenario("stewart_case_a"), {"controller.law": law}),
                     camera_W=[0.6, -0.7, 0.5], target_W=[0.0, 0.0, 0.15], lift_m=0.05)
 
+
 if __name__ == "__main__":
     main()

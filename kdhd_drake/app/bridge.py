@@ -356,9 +356,16 @@ def _with_gravity(builder, r, q_port, torque_port, sign):
 GRAVITY_BY = ("controller", "robot")
 
 
-def _check_gravity_by(gravity_by):
+def _resolve_for_bus(scenario, messages, prefix, gravity_by):
+    """What both programs start from: (the resolved scenario, its message set, the channel prefix),
+    ``gravity_by`` checked."""
+    from ..scenario.resolve import resolve
+
     if gravity_by not in GRAVITY_BY:
         raise ConfigError("--gravity-by", gravity_by, f"one of {', '.join(GRAVITY_BY)} (who adds tau_g(q) to the effort)")
+    r = resolve(scenario)
+    msgs = messages_for(r, messages)
+    return r, msgs, prefix or msgs.default_prefix
 
 
 def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
@@ -373,12 +380,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.analysis import Simulator
 
-    from ..scenario.resolve import resolve
 
-    r = resolve(scenario)
-    msgs = messages_for(r, messages)
-    prefix = prefix or msgs.default_prefix
-    _check_gravity_by(gravity_by)
+    r, msgs, prefix = _resolve_for_bus(scenario, messages, prefix, gravity_by)
     internal = DrakeLcm("memq://")  # the diagram's own bus: only checked commands reach it
     side, status_pub = _robot_diagram(r, internal, prefix, msgs, gravity_by)
     plant = side.robot.plant
@@ -530,8 +533,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         first = min(answered, default=None)
         log.missed_deadlines = sum(1 for u, sent in sent_at.items() if first is not None and u >= first
                                    and answered.get(u, float("inf")) - sent > Ts)
-    summary = log.summary()
-    summary.update(messages=msgs.name, channels=[_status_channel(prefix), _command_channel(prefix)], gravity_by=gravity_by)
+    summary = dict(log.summary(), messages=msgs.name, channels=[_status_channel(prefix), _command_channel(prefix)],
+                   gravity_by=gravity_by)
     if out is not None:
         _write_robot_log(out, side, ctx, summary, log.latency_s, Ts)
     return summary
@@ -613,12 +616,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.analysis import Simulator
 
-    from ..scenario.resolve import resolve
 
-    r = resolve(scenario)
-    msgs = messages_for(r, messages)
-    prefix = prefix or msgs.default_prefix
-    _check_gravity_by(gravity_by)
+    r, msgs, prefix = _resolve_for_bus(scenario, messages, prefix, gravity_by)
     bus = lcm_bus(lcm_url)
     internal = DrakeLcm("memq://")
     side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, bus, internal, prefix, msgs, gravity_by)
@@ -699,8 +698,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     sim.AdvanceTo(max(k_done, 0) * Ts + Ts + eps)  # so that the last sample is logged (a logger sees sample k at t_(k+1))
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
     signals = side.signals(ctx)
-    summary = log.summary()
-    summary.update(messages=msgs.name, channels=[_status_channel(prefix), _command_channel(prefix)], gravity_by=gravity_by)
+    summary = dict(log.summary(), messages=msgs.name, channels=[_status_channel(prefix), _command_channel(prefix)],
+                   gravity_by=gravity_by)
     if out is not None:
         _write_controller_outputs(out, r, signals, summary)
     return signals, summary

@@ -188,11 +188,9 @@ def forward_kinematics(q, geom: Puu3Geometry = DEFAULT_GEOMETRY, newton_steps: i
     # (Scalar arithmetic where it gives the same bits as NumPy's: a few microseconds a sample. The
     # two 2x2 products stay NumPy's, whose fused multiply-adds scalar Python cannot repeat.)
     q = np.asarray(q, dtype=float)
-    if q.shape != (3,):
+    if q.shape != (3,) or not all(math.isfinite(v) for v in q.tolist()):
         raise WorkspaceError(f"q = {q.tolist()}: expected three finite slider positions [m]")
     q0, q1, q2 = q.tolist()
-    if not (math.isfinite(q0) and math.isfinite(q1) and math.isfinite(q2)):
-        raise WorkspaceError(f"q = {q.tolist()}: expected three finite slider positions [m]")
     l = geom.l
     F = geom.fk_matrix
     q0_sq = float(q[0] ** 2)  # (NumPy's scalar power, not always q0 * q0 to the last bit)
