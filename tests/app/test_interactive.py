@@ -17,16 +17,20 @@ from kdhd_drake.scenario.schema import load_scenario
 K_NEW, PUSH_N = 5000.0, 10.0
 
 
+def _session(name, tmp_path, **kw):
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    s = Session(load_scenario(SCENARIOS / name), meshcat=meshcat, **kw)
+    return s, MeshcatControls(s, meshcat, tmp_path), meshcat
+
+
 def _displacement_during_push(session, x_before):
     return session.signals()["x"][-1, 0] - x_before
 
 
 def test_a_slider_changes_the_gain_at_the_next_sample_and_the_push_yields_f_over_k(tmp_path):
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    s = Session(load_scenario(SCENARIOS / "case_b.yaml"), meshcat=meshcat, push_N=PUSH_N)
-    controls = MeshcatControls(s, meshcat, tmp_path)
+    s, controls, meshcat = _session("case_b.yaml", tmp_path, push_N=PUSH_N)
     s.advance(0.5, poll=controls.poll)
     meshcat.SetSliderValue("controller.k_P[0]", K_NEW)  # as the page would
     t_moved = s.t
@@ -60,11 +64,7 @@ def test_in_a_real_browser_the_stiffness_slider_and_push_button_act(tmp_path):
     driver_exe = shutil.which("chromedriver")
     if driver_exe is None:
         skip_or_fail("no chromedriver (Debian package chromium-driver)")
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    s = Session(load_scenario(SCENARIOS / "case_b.yaml"), meshcat=meshcat, push_N=PUSH_N)
-    controls = MeshcatControls(s, meshcat, tmp_path)
+    s, controls, meshcat = _session("case_b.yaml", tmp_path, push_N=PUSH_N)
     url = meshcat.web_url()  # Meshcat is used from this thread only; the browser runs in another
     result, done = {}, threading.Event()
     find_row = """const rows = [...document.querySelectorAll('li.cr')];
@@ -117,14 +117,6 @@ def test_in_a_real_browser_the_stiffness_slider_and_push_button_act(tmp_path):
     assert new[0] == pytest.approx(K_NEW, rel=1e-3) and old[0] == 2e4
     k = int(round((result["pushed"].t + 0.19) / s.r.Ts))
     assert s.signals()["x"][k, 0] - result["x_before"] == pytest.approx(PUSH_N / new[0], rel=0.05)
-
-
-def _session(name, tmp_path, **kw):
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    s = Session(load_scenario(SCENARIOS / name), meshcat=meshcat, **kw)
-    return s, MeshcatControls(s, meshcat, tmp_path), meshcat
 
 
 def test_alpha_on_its_slider_restarts_the_controller_said_on_the_page_and_the_session_replays(tmp_path):
