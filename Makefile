@@ -11,13 +11,16 @@ OUT ?= results
 
 .PHONY: install reproduce test test-fast lint bench docs clean-venv
 
-$(BIN)/.installed: pyproject.toml
+# Every dependency at the tested version of constraints.txt (the README's numbers come from it);
+# pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
+$(BIN)/.installed: pyproject.toml constraints.txt
 	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
 	@if [ -x $(BIN)/python ] && ! $(BIN)/python -c 'import sys; sys.exit(sys.version_info < (3, 12))'; then \
 		echo "$(VENV) has a Python older than 3.12: making it anew with $(PYTHON)"; rm -rf $(VENV); fi
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt pip
+	@echo "installing kdhd-drake and its dependencies at the versions of constraints.txt ..."
+	$(BIN)/python -m pip install --progress-bar on -c constraints.txt -e '.[test]'
 	touch $@
 
 install: $(BIN)/.installed

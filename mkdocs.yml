@@ -2,6 +2,10 @@ site_name: kdhd-drake
 site_description: Fractional-order (KDHD) impedance control of robots on Drake
 docs_dir: docs
 site_dir: site
+# The scripts beside the pages build them; they are not pages to publish.
+exclude_docs: |
+  *.py
+extra_css: [stylesheets/extra.css]
 theme:
   name: material
   features: [navigation.sections]

@@ -1,5 +1,6 @@
 """How docs/interactive.png was made: the interactive session of case B in headless Chromium
-(Debian's chromium and chromium-driver, selenium), pushed (held), and the page saved after 1 s.
+(Debian's chromium and chromium-driver, selenium) at 1400 x 900, its controls opened as a user
+opens them, pushed with the default push (held), and the page saved after 1 s.
 
     .venv/bin/python docs/interactive_screenshot.py
 """
@@ -22,15 +23,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main():
     meshcat = Meshcat(MeshcatParams(host="localhost"))
-    s = Session(load_scenario(ROOT / "scenarios" / "case_b.yaml"), meshcat=meshcat, push_N=30.0)
-    controls = MeshcatControls(s, meshcat, "/tmp/interactive_screenshot")
-    meshcat.SetCameraPose([0.35, -0.6, -0.05], [0.0, 0.0, -0.3])
+    s = Session(load_scenario(ROOT / "scenarios" / "case_b.yaml"), meshcat=meshcat)
+    controls = MeshcatControls(s, meshcat, "/tmp/interactive_screenshot")  # (the camera on the robot)
     url, done = meshcat.web_url(), threading.Event()
 
     def browse():
         options = Options()
         options.binary_location = shutil.which("chromium")
-        for a in ("--headless=new", "--no-sandbox", "--no-first-run", "--disable-dev-shm-usage", "--window-size=1400,1250",
+        for a in ("--headless=new", "--no-sandbox", "--no-first-run", "--disable-dev-shm-usage", "--window-size=1400,900",
                   "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"):
             options.add_argument(a)
         browser = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)

@@ -3,6 +3,7 @@
 import hashlib
 import os
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ from kdhd_drake.robots.puu3 import set_platform_position
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.diagram import build_diagram
 from kdhd_drake.scenario.run import make_simulator
+
+EXPECTED = Path(__file__).parent / "expected"  # reproduce's tables as published (the tested set of constraints.txt)
 
 
 def signals_digest(sig) -> str:

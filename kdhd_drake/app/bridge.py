@@ -712,7 +712,8 @@ def _write_controller_outputs(out, r, signals, summary):
     write_signals_csv(out / "signals.csv", r, signals)
     from ..core.metrics import integral_absolute_error, max_abs, total_effort
 
-    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law, "tau_max_N": max_abs(signals["tau"]).tolist(),
+    peaks, units = max_abs(signals["tau"]), [u for _, u in r.robot.signal_spec()["tau"]]
+    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law, "tau_max": peaks.tolist(), "tau_unit": units,
                "E_tot_N2s": total_effort(signals["t"], signals["tau"]),
                "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bridge": summary}
     write_json(out / "metrics.json", metrics)

@@ -1,4 +1,5 @@
-"""Command line: ``kdhd-drake run``, ``kdhd-drake reproduce``, ``kdhd-drake write-model``.
+"""Command line: ``kdhd-drake run``, ``reproduce``, ``sweep``, ``tune``, ``bode``, ``impedance``, ``robot``,
+``controller``, ``interactive`` and ``write-model`` (``kdhd-drake COMMAND --help``; docs/reference: cli).
 
 Bad input gives one line on stderr naming the argument or parameter, and exit code 2.
 An unhealthy simulation gives one line and exit code 3.
@@ -7,6 +8,7 @@ An unhealthy simulation gives one line and exit code 3.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from pathlib import Path
 
@@ -56,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kdhd-drake", description="Fractional-order (KDHD) impedance control of robots on Drake: "
                                                "the paper's 3-PUU and serial robots from SDF models.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.add_parser = functools.partial(sub.add_parser, formatter_class=_HelpFormatter)
     sub.required = True
     r = sub.add_parser("run", help="run one scenario YAML and write signals.csv, metrics.json and a plot")
     r.add_argument("scenario", help="scenario YAML file (see scenarios/)")
@@ -70,13 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--no-extrapolate", action="store_true",
                     help="skip Table 3 at half the plant step and its extrapolation to the limit (12 runs fewer)")
     sw = sub.add_parser("sweep", help="run a scenario over axes of its keys; one row per run in results.parquet")
-    sw.add_argument("spec", help="sweep spec YAML (see kdhd_drake/app/sweep.py)")
+    sw.add_argument("spec", help="sweep spec YAML: its keys in docs/sweeps.md (the site's 'Sweeps and tuning'), an example in "
+                                 "examples/sweep_case_a.yaml")
     sw.add_argument("--out", required=True, help="output folder (a rerun resumes what is there)")
     sw.add_argument("--jobs", type=_positive_int, default=None, help="parallel runs (default: all cores)")
     sw.add_argument("--ray", default=None, metavar="ADDRESS",
                     help="run on Ray: 'auto', 'local' or a cluster address (needs the [ray] extra)")
     tu = sub.add_parser("tune", help="optimise scenario parameters for an objective with Optuna")
-    tu.add_argument("spec", help="tuning spec YAML (see kdhd_drake/app/tune.py)")
+    tu.add_argument("spec", help="tuning spec YAML: its keys in docs/sweeps.md (the site's 'Sweeps and tuning'), an example in "
+                                 "examples/tune_case_a.yaml")
     tu.add_argument("--out", required=True, help="output folder")
     tu.add_argument("--jobs", type=_positive_int, default=None, help="trials in parallel (default: all cores)")
     tu.add_argument("--ray", default=None, metavar="ADDRESS", help="run the trials on Ray")
@@ -88,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     im.add_argument("scenario", help="a 3-PUU scenario YAML (its start pose and gains)")
     im.add_argument("--out", required=True, help="output folder")
     im.add_argument("--no-measure", action="store_true", help="only the linear prediction (no simulations)")
-    im.add_argument("--frequencies", type=float, nargs="+", default=[0.5, 1.0, 2.0, 5.0, 10.0], help="[Hz]")
+    im.add_argument("--frequencies", type=float, nargs="+", default=[0.5, 1.0, 2.0, 5.0, 10.0], metavar="HZ",
+                    help="frequencies [Hz] of the sinusoidal forces whose measured impedance is plotted beside the prediction")
     for name, text in (("robot", "the scenario's plant as hardware on an LCM bus: publishes its status, applies the commands"),
                        ("controller", "the scenario's controller on an LCM bus: answers each status with a command")):
         b = sub.add_parser(name, help=text)
@@ -121,8 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     it.add_argument("--record-seconds", type=float, default=10.0, metavar="SECONDS",
                     help="record: the signals and the Meshcat recording of the last this many seconds")
     it.add_argument("--duration", type=float, default=None, help="stop after this much simulated time [s] (default: the stop button)")
-    wm = sub.add_parser("write-model", help="write models/*.sdf (3-PUU, Stewart platform) and models/panda.urdf from their parameters")
-    wm.add_argument("--out", default=None, help="folder (default: the package's models/)")
+    wm = sub.add_parser("write-model", help="write the 3-PUU's and the Stewart platform's SDF and the Panda's URDF from their parameters")
+    wm.add_argument("--out", required=True, help="folder to write them into (created if needed)")
+    wm.add_argument("--overwrite-shipped", action="store_true",
+                    help="allow --out to be the package's own models/ folder (in an editable install, the repository's files)")
     return p
 
 
@@ -189,16 +197,21 @@ def main(argv=None) -> int:
             print(f"interactive: {session.t:.2f} s, {len(session.changes)} changes; wrote {args.out}/"
                   "session.json, signals.csv, recording.html")
         elif args.command == "write-model":
-            from ..robots.panda_model import URDF_NAME, urdf_path, write_urdf
-            from ..robots.puu3_model import SDF_NAMES, sdf_path, write_sdf
-
-            for leg, name in SDF_NAMES.items():
-                target = Path(args.out) / name if args.out else sdf_path(leg)
-                print(write_sdf(target, leg_inertia=leg))
-            print(write_urdf(Path(args.out) / URDF_NAME if args.out else urdf_path()))
             from ..robots import stewart
+            from ..robots.model_files import models_dir
+            from ..robots.panda_model import URDF_NAME, write_urdf
+            from ..robots.puu3_model import SDF_NAMES, write_sdf
+            from .outputs import ensure_writable_dir
 
-            print(stewart.write_sdf(Path(args.out) / stewart.SDF_NAME if args.out else stewart.sdf_path()))
+            out = Path(args.out)
+            if out.resolve() == models_dir().resolve() and not args.overwrite_shipped:
+                raise ConfigError("--out", args.out, "a folder other than the package's models/ (it holds the shipped models); "
+                                                     "add --overwrite-shipped to regenerate them in place")
+            out = ensure_writable_dir(out)
+            for leg, name in SDF_NAMES.items():
+                print(write_sdf(out / name, leg_inertia=leg))
+            print(write_urdf(out / URDF_NAME))
+            print(stewart.write_sdf(out / stewart.SDF_NAME))
     except (ConfigError, WorkspaceError) as err:
         print(f"kdhd-drake: error: {err}", file=sys.stderr)
         return 2

@@ -79,6 +79,15 @@ def linear_loop(scenario, M_x=None):
     return closed_loop(M_x, controller_state_space(r.gains, r.law.filter, r.robot.num_x), r.Ts), M_x
 
 
+def phases_deg(measured: complex, predicted: complex) -> tuple[float, float, float]:
+    """(measured phase, predicted phase, their difference) [deg], the measured one taken within
+    180 degrees of the predicted (the same angle, unwrapped: -179 beside 178 reads as 181), so that
+    the two columns compare directly."""
+    p = math.degrees(np.angle(predicted))
+    d = (math.degrees(np.angle(measured)) - p + 180.0) % 360.0 - 180.0
+    return p + d, p, d
+
+
 def measure_impedance(scenario, frequency_hz: float, amplitude_N: float = 2.0, axis: int = 0, periods: int = 8,
                       settle_s: float = 2.0) -> complex:
     """Z = F/x along ``axis`` at ``frequency_hz``, measured in the full Drake simulation: a force
@@ -109,8 +118,11 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .backends import Progress
+
     out = ensure_writable_dir(out)
     Ts = resolve(scenario).Ts
+    bar = Progress(len(laws) * len(frequencies_hz) if measure else 0)
     # To 0.8 Nyquist: at Nyquist the held double integrator has a transmission zero (Z infinite).
     w = np.logspace(-1, math.log10(0.8 * math.pi / Ts), 300)
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
@@ -147,7 +159,8 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
                 zm = measure_impedance(r.scenario, f, amplitude_N)
                 zp = loop.rendered_impedance([2 * math.pi * f])[0, 0]
                 measured[f] = (zm, zp)
-                z_rows.append([law, f, abs(zm), math.degrees(np.angle(zm)), abs(zp), math.degrees(np.angle(zp))])
+                z_rows.append([law, f, abs(zm), *phases_deg(zm, zp), abs(zp)])
+                bar.tick(f"{law} at {f:g} Hz: measured |Z| {abs(zm):.4g} N/m, linear {abs(zp):.4g} N/m")
                 cm = zm + M_x[0, 0] * (2 * math.pi * f) ** 2
                 axes[0].loglog([2 * math.pi * f], [abs(cm)], "o", color=colors.get(law), ms=6, mfc="none")
                 axes[1].semilogx([2 * math.pi * f], [math.degrees(np.angle(cm))], "o", color=colors.get(law), ms=6,
@@ -170,5 +183,5 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     atomic_write_text(out / "modes.md", "\n".join(md) + "\n")
     if z_rows:
         write_csv(out / "impedance_measured.csv", ["law", "frequency_hz", "measured_abs_N_per_m", "measured_phase_deg",
-                                                   "linear_abs_N_per_m", "linear_phase_deg"], z_rows)
+                                                   "linear_phase_deg", "phase_difference_deg", "linear_abs_N_per_m"], z_rows)
     return results

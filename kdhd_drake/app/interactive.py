@@ -27,6 +27,16 @@ import numpy as np
 from ..core.impedance import LAWS
 
 PUSH_DURATION_S = 0.2
+PUSH_VISIBLE_M = 0.01  # the default push's static deflection: one that shows on the page
+
+
+def visible_push_N(r, direction_W) -> float:
+    """The force along ``direction_W`` [N], to two significant digits, that deflects the robot of the
+    resolved scenario ``r`` by PUSH_VISIBLE_M at rest (its static stiffness K_static^-1 F along it)."""
+    d = np.asarray(direction_W, dtype=float) / np.linalg.norm(direction_W)
+    x = np.linalg.solve(r.static_stiffness(), r.robot.generalized_force(d, np.zeros(3)))
+    along = abs(sum(x[j] * d[i - 3] for j, i in enumerate(r.robot.kinematics.task.selection) if i >= 3))
+    return float(f"{PUSH_VISIBLE_M / along:.2g}")
 RESTART_KEYS = ("controller.alpha", "controller.n")  # structural: a new controller, its history from that sample
 
 
@@ -44,7 +54,7 @@ class Session:
 
     scenario: object
     meshcat: object = None
-    push_N: float = 10.0
+    push_N: float = None  # None: the force that moves the robot PUSH_VISIBLE_M along the push at rest
     push_direction_W: tuple = (1.0, 0.0, 0.0)
     changes: list = field(default_factory=list)
 
@@ -56,6 +66,8 @@ class Session:
         self._build(self.scenario, None)
         self.initial_scenario = self.r.scenario  # (what the log replays from: a restart changes self.r)
         self.start_x = self.r.reference.value(0.0).ravel()
+        if self.push_N is None:
+            self.push_N = visible_push_N(self.r, self.push_direction_W)
         self.target = self.start_x.copy()
         self._xd_in.GetMutableData().set_value(self.target)
 
@@ -154,12 +166,13 @@ class Session:
         self._build(self.r.scenario, None)
         self.changes.append(Change(self.t, "reset", None))
 
-    def push(self, force_N=None, direction_W=None) -> None:
-        """A wrench pulse on the end effector: ``force_N`` along ``direction_W`` for PUSH_DURATION_S."""
+    def push(self, force_N=None, direction_W=None, duration_s: float = PUSH_DURATION_S) -> None:
+        """A wrench pulse on the end effector: ``force_N`` along ``direction_W`` for ``duration_s``
+        (the page's push: PUSH_DURATION_S), from the next sample on."""
         d = np.asarray(direction_W if direction_W is not None else self.push_direction_W, dtype=float)
         F = (self.push_N if force_N is None else float(force_N)) * d / np.linalg.norm(d)
         self._set_wrench(np.concatenate([F, np.zeros(3)]))
-        self._push_until = self.t + PUSH_DURATION_S
+        self._push_until = self.t + duration_s
 
     def _set_wrench(self, w) -> None:
         if not np.array_equal(w, self.wrench_W):
@@ -250,55 +263,63 @@ def replay(session_log: dict) -> Session:
     return s
 
 
-LAW_SLIDER = "law (0 KD, 1 KDHD, 2 KDHDc)"
+LAW_SLIDER = "law 0/1/2"
 PUSH_SLIDER = "push force [N]"
-PUSH_AXIS_SLIDER = "push along (0 x, 1 y, 2 z)"
+PUSH_AXIS_SLIDER = "push axis 0/1/2"
+ALPHA_SLIDER, N_SLIDER = "controller.alpha", "controller.n"
+E_P_SHOWN, TAU_SHOWN, E_R_SHOWN = "now: |e_p| [mm]", "now: max |tau|", "now: |e_R| mrad"
+# What the short slider labels mean (Meshcat's labels are about 15 characters wide): read-only lines.
+LEGEND = ("law: 0 KD, 1 KDHD, 2 KDHDc", "push axis: 0 x, 1 y, 2 z (W)", "alpha, n: a change restarts")
 SHOW_EVERY_S = 0.1  # how often the page's numbers and the wrench arrow are redrawn (wall clock)
 RECORD_SECONDS = 10.0  # record: the signals and the Meshcat recording of the last this many seconds
 
 
 class MeshcatControls:
-    """The Meshcat page's controls for a session: sliders for the gains, a law switch, alpha and n
-    (a change restarts the controller, said on the page), the target's position (and orientation
-    for a robot that turns), buttons push / reset / record / stop; the current error and effort as
-    numbers, the external wrench as an arrow (contact forces: Drake's ContactVisualizer); the
-    achieved real-time factor shown by Meshcat."""
+    """The Meshcat page's controls for a session, the numbers first (so that they are in view at
+    900 px): the status line and the current error and effort, the buttons push / reset / record /
+    stop, the push's size and axis, the gains and a law switch, alpha and n (a change restarts the
+    controller, said on the page), the target's position (and orientation for a robot that turns);
+    the external wrench as an arrow (contact forces: Drake's ContactVisualizer); the achieved
+    real-time factor shown by Meshcat. The camera looks at the robot (:func:`frame_the_robot`)."""
 
     def __init__(self, session: Session, meshcat, out: Path, record_s: float = RECORD_SECONDS):
         self.s, self.m, self.out, self.record_s = session, meshcat, Path(out), float(record_s)
         s = session
+        self.status = None
+        self.say("running")
+        # Numbers on the page: sliders the program sets (Meshcat has no text element).
+        self.shown = [E_P_SHOWN, TAU_SHOWN] + ([E_R_SHOWN] if s.task.name == "pose" else [])
+        for name in self.shown:
+            self.m.AddSlider(name, 0.0, 1e4, 1e-3, 0.0)
+        for name in ("push", "reset", "record", "stop"):
+            self.m.AddButton(name)
+        self.clicks = {name: 0 for name in ("push", "reset", "record", "stop")}
+        self.m.AddSlider(PUSH_SLIDER, -5.0 * abs(s.push_N), 5.0 * abs(s.push_N), 0.5, float(s.push_N))
+        axis0 = int(np.argmax(np.abs(s.push_direction_W)))
+        self.m.AddSlider(PUSH_AXIS_SLIDER, 0, 2, 1, axis0)
         for key, v in zip(s.gain_keys[:-3], s.gains_vector[:-3]):
             self.m.AddSlider(key, 0.1 * v, 5.0 * v, max(v * 1e-3, 1e-3), v)
         self.m.AddSlider("controller.zeta", 0.0, 2.0, 0.01, s.gains_vector[-3])
         self.m.AddSlider("controller.psi", 0.0, 4.0, 0.01, s.gains_vector[-2])
         self.m.AddSlider(LAW_SLIDER, 0, 2, 1, s.gains_vector[-1])
         c = s.r.scenario.controller
-        self.m.AddSlider("controller.alpha (restarts)", 0.05, 1.95, 0.05, c.alpha)
-        self.m.AddSlider("controller.n (restarts)", 1, 200, 1, c.n)
-        self.restart_sliders = {"controller.alpha": "controller.alpha (restarts)", "controller.n": "controller.n (restarts)"}
+        self.m.AddSlider(ALPHA_SLIDER, 0.05, 1.95, 0.05, c.alpha)
+        self.m.AddSlider(N_SLIDER, 1, 200, 1, c.n)
+        self.restart_sliders = {"controller.alpha": ALPHA_SLIDER, "controller.n": N_SLIDER}
         # The target: position [m], and orientation (roll, pitch, yaw [deg] of R_WT) or yaw [deg].
         self.targets = [f"target {a} [m]" for a in "xyz"]
         for name, v in zip(self.targets, self._position(s.start_x)):
             self.m.AddSlider(name, v - 0.05, v + 0.05, 0.0005, v)
         self.turns = []
         if s.task.name == "pose":
-            self.turns = [f"target {a} [deg]" for a in ("roll", "pitch", "yaw")]
+            self.turns = [f"{a} [deg]" for a in ("roll", "pitch", "yaw")]
         elif s.task.name == "schoenflies":
-            self.turns = ["target yaw [deg]"]
+            self.turns = ["yaw [deg]"]
         for name, v in zip(self.turns, self._angles_deg(s.start_x)):
             self.m.AddSlider(name, v - 45.0, v + 45.0, 0.5, v)
-        self.m.AddSlider(PUSH_SLIDER, -100.0, 100.0, 0.5, float(s.push_N))
-        axis0 = int(np.argmax(np.abs(s.push_direction_W)))
-        self.m.AddSlider(PUSH_AXIS_SLIDER, 0, 2, 1, axis0)
-        for name in ("push", "reset", "record", "stop"):
-            self.m.AddButton(name)
-        self.clicks = {name: 0 for name in ("push", "reset", "record", "stop")}
-        # Numbers on the page: sliders the program sets (Meshcat has no text element).
-        self.shown = ["now: |e_p| [mm]", "now: max |tau|"] + (["now: |e_R| [mrad]"] if s.task.name == "pose" else [])
-        for name in self.shown:
-            self.m.AddSlider(name, 0.0, 1e4, 1e-3, 0.0)
-        self.status = None
-        self.say("running")
+        for line in LEGEND:
+            self.m.AddButton(line)
+        frame_the_robot(s)
         self.read = self._slider_values()
         self.stopped = False
         self._shown_at = -math.inf
@@ -377,10 +398,10 @@ class MeshcatControls:
         now = self.s.now()
         e = now["e"]
         e_p = e[3:] if self.s.task.name == "pose" else e[:3]
-        self.m.SetSliderValue("now: |e_p| [mm]", float(np.linalg.norm(e_p) * 1e3))
-        self.m.SetSliderValue("now: max |tau|", float(np.max(np.abs(now["tau"]))))
+        self.m.SetSliderValue(E_P_SHOWN, float(np.linalg.norm(e_p) * 1e3))
+        self.m.SetSliderValue(TAU_SHOWN, float(np.max(np.abs(now["tau"]))))
         if self.s.task.name == "pose":
-            self.m.SetSliderValue("now: |e_R| [mrad]", float(np.linalg.norm(e[:3]) * 1e3))
+            self.m.SetSliderValue(E_R_SHOWN, float(np.linalg.norm(e[:3]) * 1e3))
         draw_arrow(self.m, "/kdhd/external_wrench", now["p_W"], now["wrench_W"][:3], 0.3 / max(abs(self.s.push_N), 1e-9))
 
     def on_push(self):
@@ -413,6 +434,21 @@ class MeshcatControls:
     def on_stop(self):
         self.stopped = True
         self.say("stopped")
+
+
+def frame_the_robot(session, meshcat=None) -> None:
+    """Point Meshcat's camera at the robot as it stands: at the centre of its bodies' origins, from
+    the front right and a little above, at 1.1 times their extent (at least 0.3 m)."""
+    from pydrake.multibody.tree import BodyIndex
+
+    meshcat = meshcat or session.meshcat
+    plant, ctx = session.handles.robot.plant, session.plant_ctx
+    points = np.array([plant.EvalBodyPoseInWorld(ctx, plant.get_body(BodyIndex(i))).translation()
+                       for i in range(1, plant.num_bodies())])
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    size = max(float(np.max(points.max(axis=0) - points.min(axis=0))), 0.3)
+    view = np.array([0.5, -0.8, 0.3])
+    meshcat.SetCameraPose(centre + 1.1 * size * view / np.linalg.norm(view), centre)
 
 
 def draw_arrow(meshcat, path: str, p_W, F_W, meters_per_newton: float, rgba=(0.85, 0.1, 0.75, 1.0)) -> None:
@@ -451,7 +487,8 @@ def run_interactive(scenario, port=None, out="interactive_out", duration: float 
     session = Session(scenario, meshcat=meshcat)
     controls = MeshcatControls(session, meshcat, out, record_s)
     if progress:
-        print(f"kdhd-drake interactive: open {meshcat.web_url()} (stop with the page's stop button or Ctrl-C)", flush=True)
+        print(f"kdhd-drake interactive: open {meshcat.web_url()}, then 'Open Controls' at its top right "
+              "(stop with the page's stop button or Ctrl-C)", flush=True)
     try:
         while not controls.stopped and session.t < duration:
             session.advance(0.1, realtime=True, poll=controls.poll)

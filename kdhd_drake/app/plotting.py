@@ -25,8 +25,8 @@ def _coordinate(j, sig):
     """(axis label, scale) of task coordinate j: mm for a translation, degrees for a rotation."""
     task = _task(sig)
     name = task.error_components[j]
-    if task.rotational[j]:
-        return f"{name} - start [deg]", 180.0 / np.pi
+    if task.rotational[j]:  # a component of the rotation vector of R R_start^T, not an RPY angle
+        return f"rot. vector {name} - start [deg]", 180.0 / np.pi
     return f"{name}$_W$ - start [mm]", 1e3
 
 
@@ -107,11 +107,14 @@ def plot_run(sig, path):
             ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)))
             ax.set_ylabel(_effort_label(j, sig))
         ax.grid(alpha=0.3)
+    for col, used in ((0, ne), (1, nq)):  # a column with fewer panels: no empty frame, its time axis on its last
+        for j in range(used, n):
+            axes[j, col].set_visible(False)
+        axes[used - 1, col].xaxis.set_tick_params(labelbottom=True)
+        axes[used - 1, col].set_xlabel("t [s]")
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(f"{sig.scenario.name}: task coordinates", fontsize=10)
     axes[0, 1].set_title("actuation forces", fontsize=10)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[-1, 1].set_xlabel("t [s]")
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -5,8 +5,6 @@ configs by link) and every CLI subcommand from the argument parsers."""
 from __future__ import annotations
 
 import dataclasses
-import inspect
-import re
 import typing
 
 DRAKE_CONFIG_DOCS = {
@@ -14,7 +12,6 @@ DRAKE_CONFIG_DOCS = {
     "SimulatorConfig": "https://drake.mit.edu/doxygen_cxx/structdrake_1_1systems_1_1_simulator_config.html",
     "VisualizationConfig": "https://drake.mit.edu/doxygen_cxx/structdrake_1_1visualization_1_1_visualization_config.html",
 }
-UNIT = re.compile(r"\[([^\]]+)\]")
 
 
 def _type_name(tp) -> str:
@@ -26,26 +23,6 @@ def _type_name(tp) -> str:
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         return " | ".join(_type_name(a) for a in args) + " | null"
     return getattr(tp, "__name__", str(tp))
-
-
-def _field_doc(cls, name: str) -> str:
-    """The sentence of the class docstring that names ``name`` (the schema documents its fields
-    in its docstrings), or ''."""
-    doc = inspect.getdoc(cls) or ""
-    lines = doc.splitlines()
-    for i, line in enumerate(lines):  # "name: what it is" (continued on the indented lines below)
-        if re.match(rf"\s*{re.escape(name)}:\s", line):
-            more = []
-            for ln in lines[i + 1:]:
-                if not ln.startswith("    ") or re.match(r"\s*\w+:\s", ln):
-                    break
-                more.append(ln.strip())
-            return " ".join([line.split(":", 1)[1].strip(), *more])
-    text = " ".join(doc.split())
-    for sentence in re.split(r"(?<=[.;])\s+", text):
-        if re.search(rf"``{re.escape(name)}``", sentence):
-            return sentence.replace("``", "`")
-    return ""
 
 
 def _default(f) -> str:
@@ -63,7 +40,9 @@ def _default(f) -> str:
 
 
 def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
-    """[(dotted key, type, default, unit, doc)] of every key of the Scenario schema, nested."""
+    """[(dotted key, type, default, unit, doc)] of every key of the Scenario schema, nested; doc
+    and unit as each field declares them (:func:`~kdhd_drake.core.fields.documented`)."""
+    from ..core.fields import field_doc
     from ..scenario.schema import Scenario
 
     cls = cls or Scenario
@@ -72,31 +51,43 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
     for f in dataclasses.fields(cls):
         tp = hints.get(f.name, typing.Any)
         key = f"{prefix}{f.name}"
-        doc = _field_doc(cls, f.name)
-        unit = UNIT.search(doc)
+        doc, unit = field_doc(cls, f.name)
         inner = typing.get_args(tp)[0] if typing.get_origin(tp) is list and typing.get_args(tp) else tp
         name = getattr(inner, "__name__", "")
         if name in DRAKE_CONFIG_DOCS:
-            rows.append((key, name, "(Drake's config)", "", f"Drake's [`{name}`]({DRAKE_CONFIG_DOCS[name]}); {doc}".strip()))
+            rows.append((key, name, "(Drake's config)", "", f"Drake's [`{name}`]({DRAKE_CONFIG_DOCS[name]}): {doc}".strip()))
             default = f.default_factory()
             for g in type(default).__fields__:
                 rows.append((f"{key}.{g.name}", _type_name(g.type), repr(getattr(default, g.name)), "",
                              f"see [`{name}`]({DRAKE_CONFIG_DOCS[name]})"))
             continue
-        rows.append((key, _type_name(tp), _default(f), unit.group(1) if unit else "", doc))
+        rows.append((key, _type_name(tp), _default(f), unit, doc))
         if dataclasses.is_dataclass(inner):
             rows += scenario_keys(inner, f"{key}[i]." if typing.get_origin(tp) is list else f"{key}.")
     return rows
 
 
 def scenario_reference_markdown() -> str:
+    """The scenario keys page: one table per top-level section, each key with its type, default,
+    unit and description as the field declares them."""
+    esc = lambda t: str(t).replace("|", "\\|")  # noqa: E731
     lines = ["# Scenario reference", "",
              "Every key of a scenario YAML file (`kdhd_drake.scenario.schema.Scenario`), generated from the "
-             "dataclasses when the site is built. Nested keys are dotted (`controller.k_P`); `[i]` is an item of a list.",
-             "", "| key | type | default | unit | what |", "|---|---|---|---|---|"]
-    for key, tp, default, unit, doc in scenario_keys():
-        esc = lambda t: str(t).replace("|", "\\|")  # noqa: E731
-        lines.append(f"| `{key}` | {esc(tp)} | `{esc(default)}` | {esc(unit)} | {esc(doc)} |")
+             "dataclasses' field declarations when the site is built. Nested keys are dotted (`controller.k_P`); "
+             "`[i]` is an item of a list. Every value is SI; vectors are in the world frame W (`_W`) or the "
+             "principal frame P (`_P`).", ""]
+    rows = scenario_keys()
+    sections = {k.split(".")[0].split("[")[0] for k, *_ in rows if "." in k}
+    rows.sort(key=lambda r: r[0].split(".")[0].split("[")[0] in sections)  # the plain top-level keys first (stable)
+    section = None
+    for key, tp, default, unit, doc in rows:
+        top = key.split(".")[0].split("[")[0]
+        top = top if top in sections else "top level"
+        if top != section:
+            section = top
+            title = "The top level" if top == "top level" else f"`{top}`"
+            lines += ["", f"## {title}", "", "| key | type | default | unit | what |", "|---|---|---|---|---|"]
+        lines.append(f"| <code class=\"key\">{key}</code> | {esc(tp)} | `{esc(default)}` | {esc(unit)} | {esc(doc)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -59,6 +59,13 @@ def worker_pool(jobs=None):
     return process_pool(jobs) if jobs > 1 else None
 
 
+def run_label(s) -> str:
+    """A run's name in the progress lines, with its plant step (or CENIC accuracy): the
+    extrapolation's runs at h/2 read apart from those at h."""
+    h = s.plant_config.time_step
+    return f"{s.name} (h = {h * 1e3:g} ms)" if h > 0 else f"{s.name} (cenic, accuracy {s.simulator_config.accuracy:g})"
+
+
 def run_all(scenarios, jobs=None, progress=True, pool=None, work_s=None):
     """Simulate the unique scenarios in parallel (in ``pool``, or a pool of ``jobs`` made here);
     return {run key: Signals}. ``work_s``: a list that gets each run's wall time [s]."""
@@ -76,7 +83,7 @@ def run_all(scenarios, jobs=None, progress=True, pool=None, work_s=None):
         for key, s in order:
             results[key], dt = _timed(_simulate, s)
             work_s.append(dt)
-            bar and bar.tick(s.name)
+            bar and bar.tick(run_label(s))
         return results
     try:
         futures = {pool.submit(_timed, _simulate, s): (key, s) for key, s in order}
@@ -84,7 +91,7 @@ def run_all(scenarios, jobs=None, progress=True, pool=None, work_s=None):
             key, s = futures[fut]
             results[key], dt = fut.result()
             work_s.append(dt)
-            bar and bar.tick(s.name)
+            bar and bar.tick(run_label(s))
     finally:
         if own:
             pool.shutdown(cancel_futures=True)

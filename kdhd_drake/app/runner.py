@@ -37,6 +37,42 @@ def _rotational(sig) -> np.ndarray:
     return np.array([u == "rad" for _, u in sig.spec["e"]])
 
 
+def effort_peaks(sig) -> dict:
+    """The largest |effort| of each actuated joint (``tau_max``) with its unit (``tau_unit``: "N"
+    for a prismatic joint, "N m" for a revolute one), and the largest over the joints of each unit
+    (``tau_max_overall_N``, ``tau_max_overall_N_m``): a peak never mixes forces and torques."""
+    peaks, units = max_abs(sig["tau"]), [u for _, u in sig.spec["tau"]]
+    out = {"tau_max": peaks.tolist(), "tau_unit": units}
+    for unit in dict.fromkeys(units):
+        out["tau_max_overall_" + unit.replace(" ", "_")] = float(max(p for p, u in zip(peaks, units) if u == unit))
+    return out
+
+
+def headline(metrics: dict, wall_s: float | None = None) -> str:
+    """The run's headline metrics as a short plain-text table, as the report gives them: per
+    coordinate the IAE and the steady-state error against the analytic one, per joint the peak
+    effort, then the total effort and (with ``wall_s``) the run's speed against the wall clock."""
+    def row(name, values, unit, fmt="{:.4g}"):
+        return f"  {name:34s} " + "  ".join(fmt.format(v) for v in values) + f"  [{unit}]"
+
+    lines = [f"{metrics['scenario']} ({metrics['law']}), {metrics['duration_s']:g} s simulated"]
+    for kind, unit in (("mm", "mm"), ("mrad", "mrad")):
+        if f"iae_{kind}_s" not in metrics:
+            continue
+        lines.append(row("IAE", metrics[f"iae_{kind}_s"], f"{unit} s"))
+        lines.append(row("largest error", metrics[f"e_max_{kind}"], unit))
+        final = metrics["final_displacement_mm" if kind == "mm" else "final_rotation_mrad"]
+        expected = metrics["static_displacement_expected_mm" if kind == "mm" else "static_rotation_expected_mrad"]
+        lines.append(row("steady-state error vs analytic", np.subtract(final, expected), unit, "{:+.3g}"))
+    for unit in dict.fromkeys(metrics["tau_unit"]):
+        peaks = [p for p, u in zip(metrics["tau_max"], metrics["tau_unit"]) if u == unit]
+        lines.append(row("peak effort per joint", peaks, unit, "{:.4g}"))
+    lines.append(f"  {'total effort E_tot':34s} {metrics['E_tot_N2s']:.4g}  [N^2 s]")
+    if wall_s:
+        lines.append(f"  {'speed':34s} {metrics['duration_s'] / wall_s:.3g} x real time ({wall_s:.2f} s wall)")
+    return "\n".join(lines)
+
+
 def run_metrics(sig) -> dict:
     """Metrics of any run: effort, errors, and the steady-state displacement against the analytic
     one. Per-coordinate errors of the translations are in mm (``e_max_mm``, ``iae_mm_s``,
@@ -51,10 +87,9 @@ def run_metrics(sig) -> dict:
         "scenario": s.name,
         "law": s.controller.law,
         "duration_s": float(sig.t[-1]),
-        "tau_max_N": max_abs(sig["tau"]).tolist(),
-        "tau_max_overall_N": float(np.max(max_abs(sig["tau"]))),
         "E_tot_N2s": total_effort(sig.t, sig["tau"]),
     }
+    out.update(effort_peaks(sig))
     parts = {name: _split_by_unit(sig, v) for name, v in
              (("e_max", max_abs(e)), ("iae", iae), ("final", final_disp), ("expected", expected))}
     out.update(e_max_mm=parts["e_max"][0], iae_mm_s=parts["iae"][0], iae_total_mm_s=float(np.sum(iae[~rotational])) * 1e3,
@@ -80,8 +115,8 @@ def scalar_metrics(metrics: dict) -> dict:
     for key, value in metrics.items():
         if isinstance(value, dict):
             out.update({f"{key}.{k}": v for k, v in scalar_metrics(value).items()})
-        elif isinstance(value, list):
-            out.update({f"{key}[{i}]": float(v) for i, v in enumerate(value)})
+        elif isinstance(value, list):  # numbers only (tau_unit is a list of unit names)
+            out.update({f"{key}[{i}]": float(v) for i, v in enumerate(value) if isinstance(v, (int, float))})
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             out[key] = float(value)
     return out
@@ -160,11 +195,16 @@ def _run_label(s) -> str:
 def run_scenario_file(path, out_dir, extrapolate: bool = False) -> Path:
     """``kdhd-drake run``: load, simulate (twice with ``extrapolate``: at h and h/2), write."""
     check_writable_dir(out_dir)  # fail before simulating if the folder is unusable (and create nothing yet)
+    import time
+
     scenario = load_scenario(path)
+    start = time.perf_counter()
     sig = simulate(scenario)
+    wall = time.perf_counter() - start
     fine = simulate(refined(scenario)) if extrapolate else None
     metrics = run_and_extrapolated_metrics(sig, fine)
     out = write_run(sig, out_dir, metrics)
+    print(headline(metrics, wall))
     if fine is not None:
         print(extrapolation_table(metrics["extrapolated"]["metrics"]))
     return out

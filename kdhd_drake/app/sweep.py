@@ -59,7 +59,7 @@ class SweepSpec:
 
 def axis_values(spec: dict, key: str) -> list:
     """The values of one axis from its spec: ``values``, ``linspace`` [a, b, n], ``logspace``
-    [a, b, n] (10^a .. 10^b) or ``random`` {low, high, n, seed, log}."""
+    [a, b, n] (10^a .. 10^b), to 15 significant digits, or ``random`` {low, high, n, seed, log}."""
     kinds = [k for k in ("values", "linspace", "logspace", "random") if k in spec]
     if len(kinds) != 1:
         raise ConfigError(f"{key}", spec, "one of values, linspace, logspace, random")
@@ -72,7 +72,9 @@ def axis_values(spec: dict, key: str) -> list:
         if not (isinstance(v, list) and len(v) == 3 and float(v[2]).is_integer() and v[2] >= 1):
             raise ConfigError(f"{key}.{kind}", v, "[start, stop, number of values >= 1]")
         fn = np.linspace if kind == "linspace" else np.logspace
-        return [float(x) for x in fn(float(v[0]), float(v[1]), int(v[2]))]
+        # To 15 significant digits: the grid's values as a person writes them (0.45, not the
+        # 0.44999999999999996 that a + i (b - a)/(n - 1) gives), run and written alike.
+        return [float(f"{x:.15g}") for x in fn(float(v[0]), float(v[1]), int(v[2]))]
     need = {"low", "high", "n"}
     if not isinstance(v, dict) or not need <= set(v) or not float(v["n"]).is_integer() or v["n"] < 1:
         raise ConfigError(f"{key}.random", v, "{low, high, n >= 1, seed, log}")

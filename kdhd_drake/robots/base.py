@@ -8,22 +8,19 @@ from typing import Optional
 import numpy as np
 
 from ..core.control import RobotKinematics
+from ..core.fields import documented
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])  # m/s^2, W frame
 
 
 @dataclass
 class PlantConfig:
-    """The robot's physics beyond Drake's MultibodyPlantConfig.
+    """The robot's physics beyond Drake's MultibodyPlantConfig."""
 
-    gravity: True for g = 9.81 m/s^2 along -z_W (compensated by the controller's tau_g); the
-        paper's case studies run without it.
-    leg_inertia: the 3-PUU's legs, "thin_rod" (paper as written) or "point_mass" (leg mass at
-        mid-length); ignored by serial robots.
-    """
-
-    gravity: bool = False
-    leg_inertia: str = "thin_rod"
+    gravity: bool = documented(False, doc=(
+        "g = 9.81 m/s^2 along -z_W, compensated by the controller's tau_g (the paper's case studies run without it)."))
+    leg_inertia: str = documented("thin_rod", doc=(
+        "The 3-PUU's legs: `thin_rod` (the paper as written) or `point_mass` (each leg's mass at mid-length); ignored by the other robots."))
 
 
 @dataclass(eq=False)

@@ -3,7 +3,7 @@ registered on the MultibodyPlant with Drake's proximity properties (compliant po
 default, hydroelastic as an option), so that Drake's contact model computes every contact force."""
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import (
@@ -22,6 +22,7 @@ from pydrake.multibody.plant import CoulombFriction
 
 from ..core.checks import check_positive
 from ..core.errors import ConfigError
+from ..core.fields import documented
 
 TOOL_SHAPES = ("sphere", "pad")
 OBJECT_SHAPES = ("half_space", "box", "cylinder", "sphere")
@@ -30,50 +31,42 @@ CONTACT_MODELS = ("point", "hydroelastic")
 
 @dataclass
 class ToolConfig:
-    """A geometry fixed to the end effector (the 3-PUU's platform, a serial robot's end-effector
-    frame), at ``offset`` [m] from its origin in that frame (the platform's axes are W's).
+    """A geometry fixed to the end effector (the 3-PUU's platform, a serial robot's end-effector frame)."""
 
-    ``shape``: "" (no tool), "sphere" (``radius``) or "pad" (a flat round pad: a cylinder of
-    ``radius`` and thickness ``length``, its axis along the frame's z). ``stiffness`` [N/m] is the
-    tool's point-contact stiffness: Drake combines it in series with an object's, so the default,
-    1e9 N/m, leaves the object's. ``dissipation`` [s/m] (Hunt–Crossley), ``friction`` (static,
-    dynamic) like an object's.
-    """
-
-    shape: str = ""
-    radius: float = 0.02
-    length: float = 0.005
-    offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    stiffness: float = 1e9
-    dissipation: float = 0.0
-    friction: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    shape: str = documented("", doc=(
+        "The tool: empty (none), `sphere` (radius) or `pad` (a flat round pad: a cylinder of radius and thickness length, its axis along "
+        "the frame's z)."))
+    radius: float = documented(0.02, unit="m", doc="The sphere's or the pad's radius.")
+    length: float = documented(0.005, unit="m", doc="The pad's thickness.")
+    offset: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc=(
+        "The tool's offset from the end effector's origin, in its frame (the 3-PUU platform's axes are W's)."))
+    stiffness: float = documented(1e9, unit="N/m", doc=(
+        "The tool's point-contact stiffness, combined in series with an object's (the default leaves the object's)."))
+    dissipation: float = documented(0.0, unit="s/m", doc="The tool's Hunt–Crossley dissipation.")
+    friction: list[float] = documented(factory=lambda: [0.0, 0.0], doc="The tool's (static, dynamic) Coulomb coefficients.")
 
 
 @dataclass
 class EnvironmentObject:
-    """An object welded to the world: ``shape`` "half_space" (its surface the frame's x-y plane,
-    the outward normal the frame's z), "box" (``size`` [m]), "cylinder" (``radius``, ``length``,
-    axis z) or "sphere" (``radius``), at ``position_W`` [m] turned by ``rpy_deg`` (roll, pitch, yaw).
+    """An object welded to the world, in contact with the tool through Drake's contact model."""
 
-    Contact: ``contact_model`` "point" (compliant point contact: ``stiffness`` [N/m],
-    ``dissipation`` [s/m], Hunt–Crossley) or "hydroelastic" (``hydroelastic_modulus`` [Pa], the
-    same dissipation; the tool is then rigid in hydroelastic terms); ``friction`` = (static,
-    dynamic) Coulomb coefficients. Hunt–Crossley dissipation is used by the plant's "similar" and
-    "lagged" discrete approximations (SAP's own "sap" ignores it).
-    """
-
-    name: str = "object"
-    shape: str = "half_space"
-    size: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
-    radius: float = 0.05
-    length: float = 0.1
-    position_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    contact_model: str = "point"
-    stiffness: float = 1e5
-    dissipation: float = 0.0
-    hydroelastic_modulus: float = 1e7
-    friction: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    name: str = documented("object", doc="The object's name.")
+    shape: str = documented("half_space", doc=(
+        "`half_space` (its surface the frame's x-y plane, the outward normal its z), `box` (size), `cylinder` (radius, length, axis z) or "
+        "`sphere` (radius)."))
+    size: list[float] = documented(factory=lambda: [0.1, 0.1, 0.1], unit="m", doc="The box's size along its x, y, z.")
+    radius: float = documented(0.05, unit="m", doc="The cylinder's or the sphere's radius.")
+    length: float = documented(0.1, unit="m", doc="The cylinder's length.")
+    position_W: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The object frame's origin, W frame.")
+    rpy_deg: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="deg", doc="The object frame's orientation in W, as roll, pitch, yaw.")
+    contact_model: str = documented("point", doc=(
+        "`point` (compliant point contact: stiffness, dissipation, Hunt–Crossley) or `hydroelastic` (hydroelastic_modulus; the tool is then"
+        " rigid in hydroelastic terms)."))
+    stiffness: float = documented(1e5, unit="N/m", doc="The point-contact stiffness.")
+    dissipation: float = documented(0.0, unit="s/m", doc=(
+        "The Hunt–Crossley dissipation (used by the plant's `similar` and `lagged` discrete approximations; SAP's `sap` ignores it)."))
+    hydroelastic_modulus: float = documented(1e7, unit="Pa", doc="The hydroelastic modulus, with contact_model `hydroelastic`.")
+    friction: list[float] = documented(factory=lambda: [0.0, 0.0], doc="The (static, dynamic) Coulomb coefficients, static >= dynamic.")
 
 
 def _friction(values, name) -> CoulombFriction:

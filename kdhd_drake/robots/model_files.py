@@ -22,7 +22,10 @@ def model_file(name: str, parameter: str = "serial.model") -> Path:
     if not p.is_absolute() and not p.exists():
         p = models_dir() / name
     if not p.is_file():
-        raise ConfigError(parameter, name, "an SDF file, absolute or in the package's models/ folder")
+        shipped = ", ".join(sorted(f.name for f in models_dir().iterdir() if f.suffix in (".sdf", ".urdf")))
+        raise ConfigError(parameter, name, f"an existing model file: not found as given (from {Path.cwd()}) nor in the "
+                                           f"package's models/ folder; SDFormat (.sdf) and URDF (.urdf) are both accepted, "
+                                           f"and the package ships {shipped}")
     return p
 
 

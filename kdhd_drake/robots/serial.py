@@ -16,7 +16,7 @@ value s_min of J is below eps, and 0 otherwise (:data:`DAMPING_EPS`, :data:`DAMP
 """
 
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -27,6 +27,7 @@ from pydrake.systems.framework import DiagramBuilder
 from ..core.checks import check_choice, check_positive
 from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
+from ..core.fields import documented
 from ..core.task_space import TASK_SPACES, TaskSpace
 from ..systems.joint_sensors import JointSensors
 from .base import PlantConfig, Robot, RobotHandles, add_model_plant, set_joint_damping
@@ -48,15 +49,15 @@ def damped_inverse(A, s_min: float) -> np.ndarray:
 
 @dataclass
 class NullSpaceConfig:
-    """The null-space term of a redundant arm: ``kind`` "dynamic" (dynamically consistent, the
-    default), "classic" (the pseudo-inverse) or "none"; joint ``stiffness`` K_n [N m/rad] and
-    ``damping`` D_n [N m s/rad] (one value, or one per joint) toward the ``posture`` q_n (joint
-    positions; empty: the start configuration)."""
+    """The null-space term of a redundant arm, toward a joint posture."""
 
-    kind: str = "dynamic"
-    stiffness: list[float] = field(default_factory=lambda: [10.0])
-    damping: list[float] = field(default_factory=lambda: [1.0])
-    posture: list[float] = field(default_factory=list)
+    kind: str = documented("dynamic", doc=(
+        "The null-space term of a redundant arm: `dynamic` (dynamically consistent, the default), `classic` (the pseudo-inverse) or `none`."))
+    stiffness: list[float] = documented(factory=lambda: [10.0], unit="N m/rad", doc=(
+        "The joint stiffness K_n toward the posture, one value or one per joint."))
+    damping: list[float] = documented(factory=lambda: [1.0], unit="N m s/rad", doc="The joint damping D_n, one value or one per joint.")
+    posture: list[float] = documented(factory=list, unit="rad", doc=(
+        "The null-space posture q_n, one position per joint; empty: the start configuration."))
 
 
 def _per_joint(values, n, name):
@@ -185,21 +186,16 @@ class _prefixed:
 
 @dataclass
 class SerialRobotConfig:
-    """A serial robot from an SDFormat or URDF model (used when ``Scenario.robot`` is ``"serial"``).
+    """A serial robot from an SDFormat or URDF model (used when ``Scenario.robot`` is ``"serial"``)."""
 
-    model: the model file, relative to the package's models/ folder or absolute.
-    end_effector_frame: the frame whose origin is the tool point and whose orientation is the tool's.
-    coordinates: the task space: "translation" (x, y, z), "schoenflies" (x, y, z, yaw about z_W)
-        or "pose" (the whole pose: orientation and position).
-    q_guess: joint positions to start the inverse kinematics of the start pose from.
-    nullspace: the null-space term of a redundant arm (:class:`NullSpaceConfig`).
-    """
-
-    model: str = "scara.sdf"
-    end_effector_frame: str = "tool_frame"
-    coordinates: str = "schoenflies"
-    q_guess: list[float] = field(default_factory=list)
-    nullspace: NullSpaceConfig = field(default_factory=NullSpaceConfig)
+    model: str = documented("scara.sdf", doc=(
+        "The model file (SDFormat or URDF), as a path or a file name in the package's models/ folder (shipped: scara.sdf, panda.urdf)."))
+    end_effector_frame: str = documented("tool_frame", doc="The frame whose origin is the tool point and whose orientation is the tool's.")
+    coordinates: str = documented("schoenflies", doc=(
+        "The task space: `translation` (x, y, z), `schoenflies` (x, y, z and the yaw about z_W) or `pose` (orientation and position)."))
+    q_guess: list[float] = documented(factory=list, doc=(
+        "Joint positions to start the inverse kinematics of the start pose from (rad or m per joint); empty: zeros."))
+    nullspace: NullSpaceConfig = documented(factory=NullSpaceConfig, doc="The null-space term of a redundant arm (a section).")
 
 
 @dataclass(eq=False)

@@ -22,6 +22,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ..core.checks import check_positive
 from ..core.errors import ConfigError, WorkspaceError
+from ..core.fields import documented
 from ..core.stewart_kinematics import StewartGeometry, StewartKinematics, check_pose, inverse_kinematics, leg_vectors
 from ..systems.health_observer import HealthObserver
 from ..systems.joint_sensors import JointSensors
@@ -34,29 +35,22 @@ SDF_NAME = "stewart.sdf"
 
 @dataclass
 class StewartConfig:
-    """The platform's design (used when ``Scenario.robot`` is ``"stewart"``), SI units: base
-    joints on a circle of ``base_radius`` in pairs at +-``pair_half_angle_deg`` about 0, 120, 240
-    deg; platform joints on a circle of ``platform_radius`` in pairs about 60, 180, 300 deg; home
-    pose ``home_height`` above the base, level; masses: the platform a uniform disc
-    (``m_platform``, ``platform_disc_radius``, ``platform_thickness``), each leg a uniform
-    cylinder (``m_cylinder``, ``cylinder_length``, from the base joint) and rod (``m_rod``,
-    ``rod_length``, to the platform joint); leg strokes [``stroke_min``, ``stroke_max``] (leg
-    lengths) and the joint cone ``cone_limit_deg`` (a leg's largest angle from the base normal)."""
+    """The platform's design (used when ``Scenario.robot`` is ``"stewart"``), SI units and degrees."""
 
-    base_radius: float = 0.20
-    platform_radius: float = 0.10
-    pair_half_angle_deg: float = 10.0
-    home_height: float = 0.30
-    m_platform: float = 3.0
-    platform_disc_radius: float = 0.12
-    platform_thickness: float = 0.01
-    m_cylinder: float = 0.8
-    cylinder_length: float = 0.20
-    m_rod: float = 0.4
-    rod_length: float = 0.20
-    stroke_min: float = 0.25
-    stroke_max: float = 0.42
-    cone_limit_deg: float = 50.0
+    base_radius: float = documented(0.20, unit="m", doc="The circle of the base joints, in pairs at +-pair_half_angle_deg about 0, 120 and 240 deg.")
+    platform_radius: float = documented(0.10, unit="m", doc="The circle of the platform joints, in pairs about 60, 180 and 300 deg.")
+    pair_half_angle_deg: float = documented(10.0, unit="deg", doc="Half the angle between the two joints of a pair.")
+    home_height: float = documented(0.30, unit="m", doc="The home pose's height above the base (level).")
+    m_platform: float = documented(3.0, unit="kg", doc="The platform's mass, a uniform disc.")
+    platform_disc_radius: float = documented(0.12, unit="m", doc="The platform disc's radius.")
+    platform_thickness: float = documented(0.01, unit="m", doc="The platform disc's thickness.")
+    m_cylinder: float = documented(0.8, unit="kg", doc="Each leg's cylinder mass (uniform, from its base joint).")
+    cylinder_length: float = documented(0.20, unit="m", doc="Each leg's cylinder length.")
+    m_rod: float = documented(0.4, unit="kg", doc="Each leg's rod mass (uniform, to its platform joint).")
+    rod_length: float = documented(0.20, unit="m", doc="Each leg's rod length.")
+    stroke_min: float = documented(0.25, unit="m", doc="The shortest leg length.")
+    stroke_max: float = documented(0.42, unit="m", doc="The longest leg length.")
+    cone_limit_deg: float = documented(50.0, unit="deg", doc="A leg's largest angle from the base normal (its universal joint's cone).")
 
     def geometry(self) -> StewartGeometry:
         for f in dataclasses.fields(self):

@@ -129,6 +129,9 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
         SharedPointerSystem.AddToBuilder(builder=builder, value_to_hold=lcm)  # lives as long as the diagram
         config = copy.copy(s.visualization)
         config.publish_contacts = False  # drawn below, at a scale that fits the scene
+        # The plant's applied-spatial-force input carries the scenario's wrench, so Drake's mouse
+        # dragging (which needs that port) cannot be had: off, rather than a warning at start.
+        config.mouse_interaction_stiffness = None
         ApplyVisualizationConfig(config, builder, plant=plant, scene_graph=handles.scene_graph, meshcat=meshcat, lcm=lcm)
         if s.visualization.publish_contacts:
             ContactVisualizer.AddToBuilder(builder, plant, meshcat, ContactVisualizerParams(

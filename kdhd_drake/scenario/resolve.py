@@ -19,7 +19,7 @@ from ..core.impedance import ImpedanceGains, check_law, make_gains
 from ..robots.base import Robot
 from ..robots.contact_geometry import check_contact
 from .reference import reference_trajectory
-from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite
+from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite, source_of
 
 
 @contextmanager
@@ -83,6 +83,11 @@ def _pose_gains(c, R_WP, dc_gain) -> ImpedanceGains:
         raise ConfigError("inertia_R", c.inertia_R, "3 inertias [kg m^2] of the rotational axes (the m of eqs. 17, 21, 22), "
                                                     "or explicit d_R and hd_R")
     k_R = [check_positive(k, f"k_R[{i}]") for i, k in enumerate(c.k_R)]
+    # Each element checked under the key the user wrote, before k_R and k_P (d_R and d_P, ...) are
+    # joined into one 6-vector whose index would name the wrong key.
+    [check_positive(k, f"k_P[{i}]") for i, k in enumerate(c.k_P)]
+    for name in ("d_R", "d_P", "hd_R", "hd_P"):
+        [check_positive(v, f"{name}[{i}]", allow_zero=True) for i, v in enumerate(getattr(c, name))]
     inertia = [check_positive(m, f"inertia_R[{i}]") for i, m in enumerate(c.inertia_R or [1.0] * 3)]
     mass = c.mass_P or [c.mass] * 3
     [check_positive(m, f"mass_P[{i}]" if c.mass_P else "mass") for i, m in enumerate(mass)]
@@ -244,6 +249,20 @@ def make_robot(scenario: Scenario) -> Robot:
 
 
 def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenario:
+    """Check everything that can be checked before simulating (:func:`_resolve`); a scenario read
+    from a file names the file, line and column of a bad value, as its type errors do."""
+    try:
+        return _resolve(scenario, check_reference)
+    except ConfigError as err:
+        origin = source_of(scenario)
+        if origin is None:
+            raise
+        from .yaml_check import locate
+
+        raise locate(err, origin[1], origin[0]) from err
+
+
+def _resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenario:
     """Check everything that can be checked before simulating; raise ConfigError/WorkspaceError.
 
     The reference is checked at every controller sample (and, for the 3-PUU, at its breakpoints):

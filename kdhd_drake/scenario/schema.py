@@ -11,7 +11,7 @@ import copyreg
 import dataclasses
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -21,6 +21,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
 from ..core.errors import ConfigError
+from ..core.fields import documented
 from ..robots.base import PlantConfig
 from ..robots.contact_geometry import EnvironmentObject, ToolConfig
 from ..robots.puu3 import default_plant_config
@@ -64,213 +65,194 @@ class ScenarioFileError(ConfigError):
 
 @dataclass
 class DiscretizationConfig:
-    """How s^alpha is discretised (:mod:`kdhd_drake.core.discretizations`).
+    """How s^alpha is discretised (:mod:`kdhd_drake.core.discretizations`)."""
 
-    ``kind``: "gl" (truncated Grünwald–Letnikov with controller.n + 1 terms, the paper's),
-    "gl_long" (the same sum in a ring buffer, for n up to 10^4), "oustaloup" (Oustaloup's
-    approximation over ``band_rad_s`` = [w_b, w_h] of ``order`` N, 2N + 1 zero-pole pairs, Tustin),
-    "cfe_tustin" or "cfe_al_alaoui" (the continued-fraction expansion of that operator, of ``order``).
-    """
-
-    kind: str = "gl"
-    band_rad_s: list[float] = field(default_factory=lambda: [0.1, 300.0])
-    order: int = 3
+    kind: str = documented("gl", doc=(
+        "How s^alpha is discretised: `gl` (truncated Grünwald–Letnikov with controller.n + 1 terms, the paper's), `gl_long` (the same sum "
+        "in a ring buffer, n up to 10^4), `oustaloup` (Oustaloup over band_rad_s, order N: 2N + 1 zero-pole pairs, Tustin), `cfe_tustin` or"
+        " `cfe_al_alaoui` (continued-fraction expansion of that operator)."))
+    band_rad_s: list[float] = documented(factory=lambda: [0.1, 300.0], unit="rad/s", doc="Oustaloup's band [w_b, w_h].")
+    order: int = documented(3, doc="The order N of Oustaloup's approximation, or of the continued-fraction expansion.")
 
 
 @dataclass
 class ControllerConfig:
-    """The impedance controller: law, gains and fractional filter.
+    """The impedance controller: law, gains (eqs. 8, 9, 11, 17, 21, 22) and fractional filter.
 
-    Gains: principal stiffnesses ``k_P`` [N/m] in the frame P given by ``R_WP`` (rows: the P axes in
-    W; eq. 8) or, if ``R_WP`` is empty, by a rotation of ``principal_rotation_z_deg`` about z (the
-    paper's eq. 25 form). Dampings from a Table 2 ``comparison`` ("I", "II", "III"), else from
-    ``zeta``/``psi``, else explicit ``d_P`` [N s/m] / ``hd_P`` [N s^(1/2)/m]; ``mass`` [kg] is the m of
-    eqs. 17, 21, 22, or ``mass_P`` one per principal axis (kg m^2 for the yaw of Schoenflies motion).
-    With four external coordinates (x, y, z, yaw) ``k_P`` has four values (the last in N m/rad) and
-    a 3 x 3 ``R_WP`` (or the z rotation) acts on the translational block.
-
-    A full pose (a serial robot with ``serial.coordinates: pose``): ``k_P`` the three translational
-    stiffnesses in P as above, and ``k_R`` the three rotational ones [N m/rad] in their own principal
-    frame R (``R_WR``, rows: its axes in W; empty: W), with ``inertia_R`` [kg m^2] per rotational axis
-    as their m of eqs. 17, 21, 22 (and explicit ``d_R`` [N m s/rad], ``hd_R`` [N m s^(1/2)/rad]);
-    the 6 x 6 gains are block-diagonal in Drake's [w; v] order. ``orientation_error``:
-    "rotation_vector" (log(R_d R^T), the default) or "quaternion" (the vector part of its
-    quaternion, sin(theta/2) k; half the stiffness at small angles).
-
-    Filter: order ``alpha`` in (0, 2), memory ``n`` (eq. 2 with n + 1 terms), sample time ``Ts`` [s],
-    ``discretization`` (truncated GL by default); the tuning rule is hd = psi k^(1 - alpha/2) m^(alpha/2);
-    ``derivative``: "backward_difference" (from the error history) or "measured_velocity";
-    ``history_start``: "first_sample" or "zeros"; ``actuation_delay_samples``: whole samples of
-    extra delay between a sample and its effort; ``computation_delay`` [s]: a delay in [0, Ts), a
-    multiple of the plant step, between the sample and the moment its effort reaches the plant.
+    With four external coordinates (x, y, z, yaw) ``k_P`` has four values and ``R_WP`` acts on the
+    translational block. A full pose (``serial.coordinates: pose``) has 6 x 6 gains, block-diagonal in
+    Drake's [w; v] order: the rotational block from ``k_R`` in R_WR, the translational from ``k_P`` in R_WP.
     """
 
-    law: str = "KDHD"
-    orientation_error: str = "rotation_vector"
-    Ts: float = 0.005
-    computation_delay: float = 0.0
-    n: int = 10
-    alpha: float = 0.5
-    discretization: DiscretizationConfig = field(default_factory=DiscretizationConfig)
-    derivative: str = "backward_difference"
-    history_start: str = "first_sample"
-    actuation_delay_samples: int = 0
-    k_P: list[float] = field(default_factory=lambda: [1e3, 1e3, 1e3])
-    R_WP: list[list[float]] = field(default_factory=list)
-    principal_rotation_z_deg: float = 0.0
-    mass: float = 5.0
-    mass_P: list[float] = field(default_factory=list)
-    comparison: str = "I"
-    zeta: Optional[float] = None
-    psi: Optional[float] = None
-    d_P: list[float] = field(default_factory=list)
-    hd_P: list[float] = field(default_factory=list)
-    k_R: list[float] = field(default_factory=list)
-    R_WR: list[list[float]] = field(default_factory=list)
-    inertia_R: list[float] = field(default_factory=list)
-    d_R: list[float] = field(default_factory=list)
-    hd_R: list[float] = field(default_factory=list)
+    law: str = documented("KDHD", doc=(
+        "The impedance law: `KD` (stiffness and damping, eq. 6), `KDHD` (with the half-order derivative damping, eq. 10) or `KDHDc` (KDHD "
+        "with the stiffness compensated so that the static stiffness is K, eq. 24)."))
+    orientation_error: str = documented("rotation_vector", doc=(
+        "For a full pose: `rotation_vector` (log(R_d R^T), the default) or `quaternion` (the vector part of its quaternion, sin(theta/2) k;"
+        " half the stiffness at small angles)."))
+    Ts: float = documented(0.005, unit="s", doc="The controller's sample time.")
+    computation_delay: float = documented(0.0, unit="s", doc=(
+        "A delay in [0, Ts), a multiple of the plant step, between a sample and the moment its effort reaches the plant."))
+    n: int = documented(10, unit="samples", doc="The fractional filter's memory: eq. 2 with n + 1 terms (samples for gl_long).")
+    alpha: float = documented(0.5, doc="The order of the fractional derivative, in (0, 2); the paper's half-order is 0.5.")
+    discretization: DiscretizationConfig = documented(factory=DiscretizationConfig, doc=(
+        "How s^alpha is discretised (a section; truncated GL by default)."))
+    derivative: str = documented("backward_difference", doc=(
+        "The velocity of the damping term: `backward_difference` (from the error history) or `measured_velocity`."))
+    history_start: str = documented("first_sample", doc=(
+        "The fractional filter's history before the first sample: `first_sample` (filled with it) or `zeros`."))
+    actuation_delay_samples: int = documented(0, unit="samples", doc="Whole samples of extra delay between a sample and its effort.")
+    k_P: list[float] = documented(factory=lambda: [1e3, 1e3, 1e3], unit="N/m", doc=(
+        "Principal stiffnesses in the frame P, one per translation (and a fourth for the yaw of Schoenflies motion, in N m/rad)."))
+    R_WP: list[list[float]] = documented(factory=list, doc=(
+        "The principal frame P as a 3 x 3 rotation (rows: the P axes in W, eq. 8); empty: a rotation of principal_rotation_z_deg about z."))
+    principal_rotation_z_deg: float = documented(0.0, unit="deg", doc=(
+        "The principal frame's rotation about z_W when R_WP is empty (the paper's eq. 25 form)."))
+    mass: float = documented(5.0, unit="kg", doc="The m of the tuning rule (eqs. 17, 21, 22), one for every axis.")
+    mass_P: list[float] = documented(factory=list, unit="kg", doc=(
+        "The m of the tuning rule per principal axis (kg m^2 for the yaw of Schoenflies motion); empty: mass on each."))
+    comparison: str = documented("I", doc=(
+        "A Table 2 comparison (`I`, `II`, `III`) that sets the damping ratios zeta and psi; empty: zeta and psi, or explicit d_P and hd_P."))
+    zeta: Optional[float] = documented(None, doc=(
+        "The integer-order damping ratio of the tuning rule, d = 2 zeta sqrt(k m) (eq. 17), when comparison is empty."))
+    psi: Optional[float] = documented(None, doc=(
+        "The fractional damping ratio of the tuning rule, hd = psi k^(1 - alpha/2) m^(alpha/2) (eqs. 21, 22), when comparison is empty."))
+    d_P: list[float] = documented(factory=list, unit="N s/m", doc="Explicit principal dampings, one per principal axis (instead of the tuning rule).")
+    hd_P: list[float] = documented(factory=list, unit="N s^alpha/m", doc=(
+        "Explicit principal half-derivative dampings, one per principal axis (instead of the tuning rule)."))
+    k_R: list[float] = documented(factory=list, unit="N m/rad", doc="For a full pose: the three rotational principal stiffnesses in the frame R.")
+    R_WR: list[list[float]] = documented(factory=list, doc=(
+        "For a full pose: the rotational principal frame R as a 3 x 3 rotation (rows: its axes in W); empty: W."))
+    inertia_R: list[float] = documented(factory=list, unit="kg m^2", doc="For a full pose: the m of the tuning rule per rotational principal axis.")
+    d_R: list[float] = documented(factory=list, unit="N m s/rad", doc="For a full pose: explicit rotational dampings, one per R axis.")
+    hd_R: list[float] = documented(factory=list, unit="N m s^alpha/rad", doc=(
+        "For a full pose: explicit rotational half-derivative dampings, one per R axis."))
 
 
 @dataclass
 class TrajectoryConfig:
-    """The reference x_d(t) of the platform origin (or end-effector), W frame [m] (and yaw [rad]).
+    """The reference x_d(t) of the platform origin (or the tool point), W frame; for a full pose also
+    the tool frame's orientation, turned by slerp (Drake's PiecewiseQuaternionSlerp) at a constant rate."""
 
-    ``trapezoid``: the four phases of case study A from ``start_W`` by ``displacement_W`` in
-    ``t_ramp`` [s], hold ``t_stop`` [s], back in ``t_ramp``, hold ``t_stop``. ``constant``: stays at
-    ``start_W``. ``piecewise_linear``: through ``positions_W`` at ``times`` (first time 0).
-
-    For a full pose, ``start_W`` etc. are the tool point's positions and the orientation comes
-    from roll-pitch-yaw angles [deg] of the tool frame in W (Drake's RollPitchYaw): ``start_rpy_deg``,
-    ``displacement_rpy_deg`` (trapezoid: the far orientation is RPY(start + displacement)) and
-    ``rpy_deg`` (piecewise_linear: one per time; empty: the start's). Between key orientations the
-    reference turns by slerp (Drake's PiecewiseQuaternionSlerp) at a constant angular velocity.
-    """
-
-    kind: str = "trapezoid"
-    start_W: list[float] = field(default_factory=lambda: [0.0, 0.0, -0.35])
-    displacement_W: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.1])
-    t_ramp: float = 0.5
-    t_stop: float = 3.0
-    times: list[float] = field(default_factory=list)
-    positions_W: list[list[float]] = field(default_factory=list)
-    start_rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    displacement_rpy_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy_deg: list[list[float]] = field(default_factory=list)
+    kind: str = documented("trapezoid", doc=(
+        "The reference x_d(t): `trapezoid` (case study A's four phases: out by displacement_W in t_ramp, hold t_stop, back in t_ramp, hold "
+        "t_stop), `constant` (stays at start_W) or `piecewise_linear` (through positions_W at times)."))
+    start_W: list[float] = documented(factory=lambda: [0.0, 0.0, -0.35], unit="m", doc=(
+        "The start position of the platform origin (or the tool point), W frame (a fourth value, the yaw in rad, for Schoenflies motion)."))
+    displacement_W: list[float] = documented(factory=lambda: [0.1, 0.1, 0.1], unit="m", doc="The trapezoid's displacement from start_W, W frame.")
+    t_ramp: float = documented(0.5, unit="s", doc="The trapezoid's ramp time, out and back.")
+    t_stop: float = documented(3.0, unit="s", doc="The trapezoid's hold time, after each ramp.")
+    times: list[float] = documented(factory=list, unit="s", doc="piecewise_linear: the times of positions_W (the first 0).")
+    positions_W: list[list[float]] = documented(factory=list, unit="m", doc="piecewise_linear: one position per time, W frame.")
+    start_rpy_deg: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="deg", doc=(
+        "For a full pose: the start orientation of the tool frame in W, as roll, pitch, yaw (Drake's RollPitchYaw)."))
+    displacement_rpy_deg: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="deg", doc=(
+        "For a full pose, trapezoid: the far orientation is RPY(start_rpy_deg + this); between key orientations the reference turns by "
+        "slerp."))
+    rpy_deg: list[list[float]] = documented(factory=list, unit="deg", doc=(
+        "For a full pose, piecewise_linear: one roll-pitch-yaw per time; empty: the start's throughout."))
 
 
 @dataclass
 class WrenchConfig:
-    """External wrench on the platform origin (or the end-effector frame), W frame: a step at
-    ``t_start`` [s] to ``force_W`` [N] and ``torque_W`` [N m]; plus, with ``sine_frequency_hz`` > 0,
-    a force ``sine_amplitude_W`` sin(2 pi f t) [N] (or a chirp from that frequency to
-    ``chirp_to_hz`` over the run), sampled every controller period Ts and held. ``body``: another
-    body of a serial robot to push instead (by its name in the model, e.g. an arm's elbow link), at
-    ``point_B`` [m] in that body's frame; empty: the end effector."""
+    """The external wrench on the platform origin (the end effector, or another ``body``): a step,
+    plus a sine or a chirp sampled every controller period Ts and held."""
 
-    body: str = ""
-    point_B: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    force_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    torque_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    t_start: float = 0.0
-    sine_amplitude_W: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    sine_frequency_hz: float = 0.0
-    chirp_to_hz: float = 0.0
+    body: str = documented("", doc=(
+        "The body to push, by its name in the model (e.g. an arm's elbow link); empty: the end effector (the platform origin)."))
+    point_B: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point of body that is pushed, in that body's frame.")
+    force_W: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="N", doc="The step force from t_start, W frame.")
+    torque_W: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="N m", doc="The step torque from t_start, W frame.")
+    t_start: float = documented(0.0, unit="s", doc="When the step wrench starts.")
+    sine_amplitude_W: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="N", doc=(
+        "With sine_frequency_hz > 0: the amplitude of a sinusoidal force (sampled every Ts and held), W frame."))
+    sine_frequency_hz: float = documented(0.0, unit="Hz", doc="The sinusoidal force's frequency (0: none), below the controller's Nyquist frequency.")
+    chirp_to_hz: float = documented(0.0, unit="Hz", doc="A chirp from sine_frequency_hz to this frequency over the run (0: a plain sine).")
 
 
 @dataclass
 class SensorsConfig:
-    """What the controller sees of the joint positions (all off by default: the true q).
+    """What the controller sees of the joint positions (all off by default: the true q)."""
 
-    ``resolution_m``: encoder resolution per actuated joint [m per count, rad per count for a
-    revolute joint] (one value for all, or none); ``noise_sigma_m``: white noise on each measured
-    position [m], drawn from ``seed``; ``filter_time_constant_s``: a first-order low-pass filter on
-    the measured q [s] (0: none). Noise is added, then counts taken, then the filter applied.
-    """
-
-    resolution_m: list[float] = field(default_factory=list)
-    noise_sigma_m: list[float] = field(default_factory=list)
-    seed: int = 0
-    filter_time_constant_s: float = 0.0
+    resolution_m: list[float] = documented(factory=list, unit="m", doc=(
+        "Encoder resolution per actuated joint, one value for all or one per joint (rad per count for a revolute joint); empty: ideal."))
+    noise_sigma_m: list[float] = documented(factory=list, unit="m", doc=(
+        "Standard deviation of white noise on each measured joint position (rad for a revolute joint); empty: none."))
+    seed: int = documented(0, doc="The seed of the noise's random numbers.")
+    filter_time_constant_s: float = documented(0.0, unit="s", doc=(
+        "A first-order low-pass filter on the measured q (0: none); noise is added, then counts taken, then the filter applied."))
 
 
 @dataclass
 class ActuatorsConfig:
-    """The motors: ``force_limit_N`` |tau_i| <= limit [N or N m], ``slew_rate_limit_N_per_s`` the
-    largest change of tau_i per second (one value for all, or an empty list: no limit; a limit must
-    be > 0). The logged ``tau``
-    is the applied effort; ``tau_cmd`` the commanded one."""
+    """The motors' limits (none by default; a limit must be > 0)."""
 
-    force_limit_N: list[float] = field(default_factory=list)
-    slew_rate_limit_N_per_s: list[float] = field(default_factory=list)
+    force_limit_N: list[float] = documented(factory=list, unit="N", doc=(
+        "|tau_i| <= limit, one value for all or one per joint (N m for a revolute joint); empty: no limit. The logged tau is the applied "
+        "effort, tau_cmd the commanded one."))
+    slew_rate_limit_N_per_s: list[float] = documented(factory=list, unit="N/s", doc=(
+        "The largest change of tau_i per second, one value for all or one per joint (N m/s for a revolute joint); empty: no limit."))
 
 
 @dataclass
 class FrictionConfig:
-    """Friction in the joints (none by default).
+    """Friction in the joints (none by default). Drake's joints have viscous damping only, so Coulomb
+    friction is a regularised force from Drake primitives (C++, no Python)."""
 
-    ``actuated_viscous``: viscous damping of each actuated joint (the 3-PUU's sliders [N s/m]; a
-    revolute joint's [N m s/rad]), through Drake's joint damping (implicit in SAP);
-    ``passive_viscous``: the same on every unactuated joint (the 3-PUU's universal joints)
-    [N m s/rad]; ``actuated_coulomb``: Coulomb friction of each actuated joint [N]. Drake's joints
-    have viscous damping only, so Coulomb friction is a regularised force from Drake primitives
-    (C++, no Python): -F_c sat(q_dot / v_s) added to the actuation, with v_s =
-    ``coulomb_velocity`` [m/s]; it is explicit in the plant step, which needs F_c/v_s below about
-    m/h (m the joint's effective mass, h the plant step).
-    """
-
-    actuated_viscous: list[float] = field(default_factory=list)
-    passive_viscous: float = 0.0
-    actuated_coulomb: list[float] = field(default_factory=list)
-    coulomb_velocity: float = 1e-3
+    actuated_viscous: list[float] = documented(factory=list, unit="N s/m", doc=(
+        "Viscous damping of each actuated joint, through Drake's joint damping (implicit in SAP); N m s/rad for a revolute joint."))
+    passive_viscous: float = documented(0.0, unit="N m s/rad", doc="Viscous damping of every unactuated joint (the 3-PUU's universal joints).")
+    actuated_coulomb: list[float] = documented(factory=list, unit="N", doc=(
+        "Coulomb friction of each actuated joint, a regularised force -F_c sat(q_dot / coulomb_velocity) added to the actuation (N m for a "
+        "revolute joint)."))
+    coulomb_velocity: float = documented(1e-3, unit="m/s", doc=(
+        "The Coulomb friction's regularisation velocity v_s; explicit in the plant step, which needs F_c/v_s below about m/h."))
 
 
 @dataclass
 class HealthConfig:
-    """Thresholds that stop an unhealthy simulation, checked every ``check_period`` seconds: a
-    non-finite state; for the 3-PUU a loop-closure error above ``max_closure_m`` [m] or a platform
-    rotation above ``max_rotation_rad`` [rad] (100x and 300x what a healthy run shows); for a
-    serial robot a joint within ``joint_limit_margin_rad`` of a position limit, or the smallest
-    singular value of its Jacobian J below ``min_singular_value`` (a singular configuration; J's
-    rows in m/rad and 1); for a full pose an orientation error above ``max_orientation_error_rad``
-    (the error flips at pi: near it the restoring torque reverses)."""
+    """Thresholds that stop an unhealthy simulation, checked every ``check_period`` seconds."""
 
-    max_closure_m: float = 1e-4
-    max_rotation_rad: float = 1e-3
-    check_period: float = 0.025
-    joint_limit_margin_rad: float = 0.0
-    min_singular_value: float = 0.01
-    max_orientation_error_rad: float = 2.8
+    max_closure_m: float = documented(1e-4, unit="m", doc=(
+        "3-PUU and Stewart platform: the largest loop-closure error before the run is stopped (100x what a healthy run shows)."))
+    max_rotation_rad: float = documented(1e-3, unit="rad", doc=(
+        "3-PUU: the largest platform rotation before the run is stopped (300x what a healthy run shows)."))
+    check_period: float = documented(0.025, unit="s", doc="How often the health checks run (a non-finite state always stops the run).")
+    joint_limit_margin_rad: float = documented(0.0, unit="rad", doc="Serial robots: stop when a joint comes within this of a position limit.")
+    min_singular_value: float = documented(0.01, doc=(
+        "Serial robots: stop when the Jacobian's smallest singular value falls below this (rows in m/rad and 1)."))
+    max_orientation_error_rad: float = documented(2.8, unit="rad", doc=(
+        "Full pose: stop when the orientation error exceeds this (the error flips at pi, where the restoring torque reverses)."))
 
 
 @dataclass
 class Scenario:
-    """One simulation. ``duration`` [s]: 0 means the trajectory's own length (3 s for constant).
+    """One simulation: the robot, its plant, the controller, the reference, the wrench, and the
+    checks of a run. Each field is documented where it is declared (the site's scenario keys page
+    is generated from these declarations)."""
 
-    ``robot``: "puu3" (the paper's parallel robot), "serial" (an SDF or URDF model, see ``serial``)
-    or "stewart" (the Gough–Stewart platform, its design in ``stewart``).
-    ``tool`` and ``environment``: a geometry on the end effector and objects welded to the world,
-    in contact through Drake's contact model (see :mod:`kdhd_drake.robots.contact_geometry`).
-    """
-
-    name: str = "scenario"
-    robot: str = "puu3"
-    serial: SerialRobotConfig = field(default_factory=SerialRobotConfig)
-    stewart: StewartConfig = field(default_factory=StewartConfig)
-    plant: PlantConfig = field(default_factory=PlantConfig)
-    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
-    simulator_config: SimulatorConfig = field(default_factory=SimulatorConfig)
-    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
-    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
-    wrench: WrenchConfig = field(default_factory=WrenchConfig)
-    sensors: SensorsConfig = field(default_factory=SensorsConfig)
-    actuators: ActuatorsConfig = field(default_factory=ActuatorsConfig)
-    friction: FrictionConfig = field(default_factory=FrictionConfig)
-    tool: ToolConfig = field(default_factory=ToolConfig)
-    environment: list[EnvironmentObject] = field(default_factory=list)
-    health: HealthConfig = field(default_factory=HealthConfig)
-    duration: float = 0.0
+    name: str = documented("scenario", doc="The scenario's name, in file names and plots.")
+    robot: str = documented("puu3", doc=(
+        "The robot: `puu3` (the paper's parallel robot), `serial` (an SDF or URDF model, see serial) or `stewart` (the Gough–Stewart "
+        "platform, its design in stewart)."))
+    serial: SerialRobotConfig = documented(factory=SerialRobotConfig, doc="The serial robot, when robot is `serial` (a section).")
+    stewart: StewartConfig = documented(factory=StewartConfig, doc="The Stewart platform's design, when robot is `stewart` (a section).")
+    plant: PlantConfig = documented(factory=PlantConfig, doc=(
+        "The robot's physics beyond Drake's plant config: gravity, the 3-PUU's leg inertia (a section)."))
+    plant_config: MultibodyPlantConfig = documented(factory=default_plant_config, doc=(
+        "Drake's MultibodyPlantConfig: the plant's step (0 for a continuous plant under CENIC) and its discrete solver."))
+    simulator_config: SimulatorConfig = documented(factory=SimulatorConfig, doc="Drake's SimulatorConfig: the integrator of a continuous plant.")
+    visualization: VisualizationConfig = documented(factory=VisualizationConfig, doc="Drake's VisualizationConfig, used when a Meshcat is given.")
+    controller: ControllerConfig = documented(factory=ControllerConfig, doc="The impedance controller: law, gains and fractional filter (a section).")
+    trajectory: TrajectoryConfig = documented(factory=TrajectoryConfig, doc="The reference x_d(t) (a section).")
+    wrench: WrenchConfig = documented(factory=WrenchConfig, doc="The external wrench (a section).")
+    sensors: SensorsConfig = documented(factory=SensorsConfig, doc="What the controller sees of the joint positions (a section; ideal by default).")
+    actuators: ActuatorsConfig = documented(factory=ActuatorsConfig, doc="The motors' limits (a section; none by default).")
+    friction: FrictionConfig = documented(factory=FrictionConfig, doc="Friction in the joints (a section; none by default).")
+    tool: ToolConfig = documented(factory=ToolConfig, doc="A geometry on the end effector, for contact (a section; none by default).")
+    environment: list[EnvironmentObject] = documented(factory=list, doc="Objects welded to the world, in contact with the tool (a list of sections).")
+    health: HealthConfig = documented(factory=HealthConfig, doc="The thresholds that stop an unhealthy simulation (a section).")
+    duration: float = documented(0.0, unit="s", doc="The simulated time; 0: the trajectory's own length (3 s for constant).")
 
     @property
     def end_time(self) -> float:
@@ -384,8 +366,20 @@ def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[S
     except Exception as err:  # what the walk above leaves to Drake (e.g. an Rgba): Drake's own words
         msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ScenarioFileError(source, msg) from err
-    check_finite(scenario)
+    try:
+        check_finite(scenario)
+    except ConfigError as err:
+        from .yaml_check import locate
+
+        raise locate(err, text, source) from err
+    scenario.__dict__["_source"] = (source, text)  # not a field: never dumped, hashed or compared
     return scenario
+
+
+def source_of(scenario) -> Optional[tuple[str, str]]:
+    """(file name, YAML text) a scenario was read from (:func:`load_scenario_text`), else None; a
+    copy (``with_changes``) keeps it, so that an error still points into the file."""
+    return getattr(scenario, "__dict__", {}).get("_source")
 
 
 def scenario_hash(scenario: Scenario) -> str:

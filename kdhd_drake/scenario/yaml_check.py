@@ -167,3 +167,42 @@ def check_yaml(text: str, schema, source: str = "<string>", prefix: str = "") ->
     if node is None:
         return
     _Checker(source).check(node, schema, prefix)
+
+
+def _node_at(node, key: str):
+    """The deepest node of a composed YAML document along the dotted ``key`` (``a.b[2].c``), and
+    whether it is the key's own node (False: an ancestor, the key itself is not in the file)."""
+    import re
+
+    parts = [p for p in re.split(r"\.|(\[\d+\])", key) if p]
+    for part in parts:
+        child = None
+        if part.startswith("[") and isinstance(node, yaml.SequenceNode):
+            i = int(part[1:-1])
+            child = node.value[i] if i < len(node.value) else None
+        elif isinstance(node, yaml.MappingNode):
+            child = next((v for k, v in reversed(node.value) if _scalar(k) == part), None)  # a repeated key: the last wins
+        if child is None:
+            return node, False
+        node = child
+    return node, True
+
+
+def locate(err: ConfigError, text: str, source: str) -> YamlSchemaError:
+    """``err`` (a ConfigError naming a dotted scenario key) with the file, line and column where
+    the key is written in ``text``; for a key the file does not set (a default), the line of the
+    nearest section it does set, said as such."""
+    if isinstance(err, YamlSchemaError):
+        return err
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        root = None
+    node, own = _node_at(root, err.parameter) if root is not None else (None, False)
+    what = None
+    if node is not None and not own:
+        what = f"{err.parameter} = {err.value!r} (not set in the file: its default or a derived value): expected {err.expected}"
+    mark = node.start_mark if node is not None and (own or node is not root) else None
+    located = YamlSchemaError(source, err.parameter, err.value, err.expected, (mark.line + 1) if mark else 0,
+                              (mark.column + 1) if mark else 0, what)
+    return located

@@ -161,8 +161,20 @@ def test_the_generated_references_cover_every_scenario_key_and_cli_subcommand():
             if dataclasses.is_dataclass(inner):
                 yield from keys(inner, prefix + f.name + ("[i]." if typing.get_origin(tp) is list else "."))
 
-    missing = [k for k in keys(Scenario) if f"| `{k}` |" not in ref]
+    missing = [k for k in keys(Scenario) if f'| <code class="key">{k}</code> |' not in ref]
     assert not missing and len(list(keys(Scenario))) > 100, missing
+    # Every key of ours is documented where it is declared, with a description of its own: none
+    # empty, none cut mid-sentence, no two keys sharing one text, no Sphinx markup left.
+    rows = [line.split(" | ") for line in ref.splitlines() if line.startswith('| <code class="key">')]
+    ours = {r[0]: r[-1].rstrip(" |") for r in rows if "see [`" not in r[-1]}
+    assert all(len(d) > 15 and d.endswith((".", ")")) for d in ours.values()), [k for k, d in ours.items() if len(d) <= 15]
+    assert not [d for d in ours.values() if ":class:" in d or ":mod:" in d or d.endswith("(eq.")]
+    twins = [d for d in ours.values() if list(ours.values()).count(d) > 1]
+    assert not twins, twins
+    units = {r[0].split(">")[1].split("<")[0]: r[3] for r in rows}
+    assert units["controller.law"] == "" and units["trajectory.start_W"] == "m" and units["sensors.seed"] == ""
+    assert units["controller.k_P"] == "N/m" and units["controller.Ts"] == "s"
+    assert "Grünwald" in ours['| <code class="key">controller.discretization.kind</code>']
     cli = cli_reference_markdown()
     assert all(f"## `kdhd-drake {name}`" in cli for name in cli_commands())
     assert {"run", "reproduce", "sweep", "tune", "robot", "controller", "interactive"} <= set(cli_commands())

@@ -164,3 +164,34 @@ def test_animation_renders_the_robot_offline(results, tmp_path):
     assert img.std() > 0.02
     red = (img[..., 0] > 0.6) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
     assert red.sum() > 50
+
+
+# The committed tables (tests/expected/, written by `kdhd-drake reproduce` with the tested set of
+# constraints.txt): a regression pin of the published numbers, beside the tests of correctness
+# above. The tolerances are the spread measured between OpenBLAS's kernels on one machine
+# (OPENBLAS_CORETYPE Haswell against Sandybridge, the same versions): Table 3 moved by 1.4e-13
+# relative, the extrapolated table by 1.8e-7, the steady states by 4.5e-6 (KDHDc's last digits
+# are rounding, amplified by the loop over 20 s); table3.md, at its printed precision, not at all.
+PINNED_TOLERANCE = {"table3.csv": 1e-9, "table3_best.csv": 1e-9, "table3_extrapolated.csv": 1e-5, "steady_state.csv": 1e-5}
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_TOLERANCE))
+def test_reproduce_gives_the_committed_tables(results, name):
+    from helpers import EXPECTED
+
+    today, pinned = _table(results / name), _table(EXPECTED / name)
+    assert len(today) == len(pinned) and list(today[0]) == list(pinned[0])
+    for new, old in zip(today, pinned):
+        for key, value in old.items():
+            try:
+                x = float(value)
+            except ValueError:
+                assert new[key] == value, (name, key)
+                continue
+            assert float(new[key]) == pytest.approx(x, rel=PINNED_TOLERANCE[name], abs=1e-12), (name, key, old)
+
+
+def test_reproduce_gives_the_committed_table3_markdown_exactly(results):
+    from helpers import EXPECTED
+
+    assert (results / "table3.md").read_text() == (EXPECTED / "table3.md").read_text()

@@ -1,0 +1,19 @@
+"""Config fields that carry their own documentation: a short description and a unit beside each
+field, where it is declared, from which the scenario keys page and the error messages are made
+(as Drake documents each field of its config structs where it is declared)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+def documented(default=dataclasses.MISSING, *, doc: str, unit: str = "", factory=dataclasses.MISSING):
+    """A dataclass field with ``doc`` (what it is, one or two sentences) and ``unit`` (SI, "" for a
+    number without one or a name) in its metadata; ``factory`` for a mutable default."""
+    return dataclasses.field(default=default, default_factory=factory, metadata={"doc": doc, "unit": unit})
+
+
+def field_doc(cls, name: str) -> tuple[str, str]:
+    """(doc, unit) of field ``name`` of the dataclass ``cls``; ("", "") where it has none."""
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    return f.metadata.get("doc", ""), f.metadata.get("unit", "")
