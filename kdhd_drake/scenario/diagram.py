@@ -225,7 +225,8 @@ def _add_contact_sensor(builder, r, handles, prefix):
 class PlantSide:
     """The robot as hardware (for :mod:`kdhd_drake.app.bridge`): the plant, sensors, wrench,
     observer and contact sensor of a scenario, its effort coming in through ``actuation`` (a
-    PassThrough whose input the caller fixes), and the plant-side loggers (q, wrench, state, contact)."""
+    PassThrough whose input the caller fixes), and the plant-side loggers (q, wrench, state, the effort
+    the plant is given, contact)."""
 
     diagram: object
     resolved: ResolvedScenario
@@ -251,7 +252,8 @@ def add_plant_side(builder, scenario) -> PlantSide:
     contact = _add_contact_sensor(builder, r, handles, "")
     Ts = r.Ts
     loggers = {"q": LogVectorOutput(q_port, builder, Ts), "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
-               "state": LogVectorOutput(handles.plant.get_state_output_port(), builder, Ts)}
+               "state": LogVectorOutput(handles.plant.get_state_output_port(), builder, Ts),
+               "effort": LogVectorOutput(actuation.get_output_port(), builder, Ts)}  # what the plant is given
     if contact is not None:
         loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
     return PlantSide(None, r, handles, actuation, q_port, q_dot_port, loggers)

@@ -64,6 +64,13 @@ def _lockstep(tmp_path, scenario_file, url=None, extra_controller=(), extra_both
     return url
 
 
+def _only_repeats_refused(robot_log):
+    """A clean lock-step run refuses nothing but, on a loaded machine, the controller's second answer
+    to a status the robot repeated while waiting (rightly refused as stale: the sample was answered)."""
+    assert set(robot_log["rejected"]) <= {"stale utime"}, robot_log["rejected"]
+    assert robot_log["rejected"].get("stale utime", 0) <= robot_log["samples"]
+
+
 def _compare(tmp_path, scenario_file):
     """Largest |difference| between the bus run and `simulate` over the whole run: (motion signals
     [m, m/s, m/s^1/2], efforts relative to the largest effort), and the in-process signals."""
@@ -85,7 +92,8 @@ def test_lockstep_over_lcm_equals_the_in_process_run(tmp_path, name):
     # The same efforts at the same instants on the same plant: equal to round-off over the whole run.
     assert pos < 1e-12 and eff < 1e-12
     robot = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
-    assert robot["rejected"] == {} and robot["missed_deadlines"] == 0 and robot["samples"] == len(sig.t)
+    _only_repeats_refused(robot)
+    assert robot["missed_deadlines"] == 0 and robot["samples"] == len(sig.t)
     if name == "contact_press":  # the contact signals come from the robot's side: its log has them
         _, rdata = _csv(tmp_path / "robot" / "robot_signals.csv")
         rh = _csv(tmp_path / "robot" / "robot_signals.csv")[0]
@@ -93,30 +101,68 @@ def test_lockstep_over_lcm_equals_the_in_process_run(tmp_path, name):
         assert np.max(np.abs(fz - sig["Fc"][:, 2])) < 1e-3 * np.max(np.abs(sig["Fc"][:, 2]))
 
 
+def _robot_signals(tmp_path):
+    """(t, the effort the plant was given, the plant's state) of the robot's log."""
+    header, data = _csv(tmp_path / "robot" / "robot_signals.csv")
+    cols = lambda prefix: [i for i, h in enumerate(header) if h.startswith(prefix)]  # noqa: E731
+    return data[:, 0], data[:, cols("effort_")], data[:, cols("state_")]
+
+
 def test_watchdog_makes_the_robot_safe_and_a_restarted_controller_resumes(tmp_path):
+    # Case A (no wrench): the first controller stops answering at t = 0.5 s, at the end of the ramp
+    # out, with the platform moving. However long the second one takes to start (the safe robot goes
+    # on at 0.05 s of wall time a sample), nothing pushes the platform: the test does not depend on
+    # the machine's load, and the safe window lasts at least 3 samples of timeout plus a start-up.
     s = tmp_path / "a.yaml"
-    s.write_text((SCENARIOS / "case_b.yaml").read_text() + "\nduration: 2.0\n")
+    s.write_text((SCENARIOS / "case_a.yaml").read_text() + "\nduration: 7.0\n")
     url = _url()
     robot = _start(["robot", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot"), "--command-timeout", "3",
                     "--lockstep-wait", "0.05"], tmp_path / "r.log")
     time.sleep(0.3)
-    first = subprocess.run(EXE + ["controller", str(s), "--lockstep", "--lcm", url, "--until", "0.5"], capture_output=True,
-                           text=True, timeout=120)
+    first = subprocess.run(EXE + ["controller", str(s), "--lockstep", "--lcm", url, "--until", "0.45"], capture_output=True,
+                           text=True, timeout=300)
     assert first.returncode == 0, first.stderr
     second = subprocess.run(EXE + ["controller", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "ctrl")],
-                            capture_output=True, text=True, timeout=300)
+                            capture_output=True, text=True, timeout=600)
     assert second.returncode == 0, second.stderr
-    assert robot.wait(timeout=120) == 0
+    assert robot.wait(timeout=300) == 0, (tmp_path / "r.log").read_text()
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
     events = [e for e in log["events"] if "watchdog" in e["what"] or "resumed" in e["what"]]
     assert "watchdog" in events[0]["what"] and "resumed" in events[1]["what"]
-    # The last command answered t = 0.5 s; 3 samples later (+ one plant step at most) the robot is safe.
-    assert 0.5 + 3 * 0.005 - 1e-9 <= events[0]["t_s"] <= 0.5 + 3 * 0.005 + 0.001 + 1e-9
-    # Control resumed: the platform settles back where the controller holds it (case B: K^-1 F from x_d).
+    t_safe, t_back = events[0]["t_s"], events[1]["t_s"]
+    # The last command answered t = 0.45 s; 3 samples later (+ one plant step at most) the robot is safe.
+    assert 0.45 + 3 * 0.005 - 1e-9 <= t_safe <= 0.45 + 3 * 0.005 + 0.001 + 1e-9
+    assert t_back < 3.0, "the second controller came back after the ramp back began"
+    # The safe state as it says: zero effort, and the joint damping of 50 N s/m stopping the sliders.
+    t, effort, state = _robot_signals(tmp_path)
+    window = (t > t_safe + 1e-9) & (t < t_back - 1e-9)
+    assert window.sum() >= 3 and np.all(effort[window] == 0.0)
+    # No effort, no gravity, no wrench: only the damping changes the kinetic energy (Drake's, from the
+    # logged states). Coasting undamped, it would keep it.
+    from pydrake.systems.framework import DiagramBuilder
+
+    from kdhd_drake.scenario.resolve import resolve
+
+    r = resolve(load_scenario(s))
+    plant = r.robot.add_plant(DiagramBuilder(), r.scenario.plant_config).plant
+    ctx = plant.CreateDefaultContext()
+
+    def kinetic_energy(x):
+        plant.SetPositionsAndVelocities(ctx, x)
+        return plant.CalcKineticEnergy(ctx)
+
+    i0, i1 = np.flatnonzero(window)[[0, -1]]
+    assert kinetic_energy(state[i0]) > 0.1  # (J: moving when the watchdog tripped)
+    assert kinetic_energy(state[i1]) < 0.8 * kinetic_energy(state[i0])
+    assert all(kinetic_energy(b) <= kinetic_energy(a) + 1e-9 for a, b in zip(state[i0:i1], state[i0 + 1:i1 + 1]))
+    # Control resumed, with the robot's normal damping back: from the ramp back on, the motion is the
+    # in-process run's (the difference from the interruption long decayed: within 2% of the error's peak).
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
     sig = simulate(load_scenario(s))
-    final_e = data[-1, [header.index(f"e_{a}_m") for a in "xyz"]]
-    np.testing.assert_allclose(final_e, sig["e"][-1], rtol=2e-2)
+    late = sig.t >= 3.5
+    e = data[:, [header.index(f"e_{a}_m") for a in "xyz"]]
+    k0 = len(sig.t) - len(e)  # the second controller's rows are the last ones
+    np.testing.assert_allclose(e[late[k0:]], sig["e"][late], rtol=0, atol=0.02 * np.max(np.abs(sig["e"][late])))
 
 
 def test_bad_messages_are_counted_and_never_applied(tmp_path):
@@ -165,23 +211,113 @@ def test_bad_messages_are_counted_and_never_applied(tmp_path):
         assert any(reason in k for k in rejected), (reason, rejected)
 
 
-def test_real_time_run_writes_its_latency_statistics(tmp_path):
+GARBAGE = 77.0  # a vandal's torque: applied, it would throw the robot off its track
+
+
+def _stale_vandal(url, kind, stop, sent):
+    """Stale commands with garbage torques during a real-time run, each 2 ms after a status (after
+    the controller's answer, before the next status). iiwa: the utime of the status four samples
+    back (answered long ago). Panda: a command stamped 0.2 s ago (the driver's expiry is 0.1 s), and
+    a copy of the controller's newest command's utime (answered already)."""
+    from drake import lcmt_iiwa_command, lcmt_iiwa_status, lcmt_panda_command, lcmt_panda_status
+    from pydrake.lcm import DrakeLcm
+
+    from kdhd_drake.app.bridge import PandaMessages, wall_utime
+
+    lcm, seen = DrakeLcm(url), {}
+    status_type, prefix = (lcmt_iiwa_status, "KDHD") if kind == "iiwa" else (lcmt_panda_status, "PANDA")
+    lcm.Subscribe(f"{prefix}_STATUS", lambda d: seen.update(status=status_type.decode(d).utime))
+
+    def on_command(d):
+        c = (lcmt_iiwa_command if kind == "iiwa" else lcmt_panda_command).decode(d)
+        if c.joint_torque and c.joint_torque[0] != GARBAGE:
+            seen.update(theirs=c.utime)
+
+    lcm.Subscribe(f"{prefix}_COMMAND", on_command)
+    last = None
+
+    def send(m, what):
+        lcm.Publish(f"{prefix}_COMMAND", m.encode())
+        sent[what] = sent.get(what, 0) + 1
+
+    while not stop.is_set():
+        lcm.HandleSubscriptions(5)
+        if seen.get("status") in (None, last):
+            continue
+        last = seen["status"]
+        time.sleep(0.002)
+        if kind == "iiwa":
+            if last >= 20000:
+                m = lcmt_iiwa_command()
+                m.utime, m.num_joints, m.joint_position, m.num_torques, m.joint_torque = last - 20000, 0, [], 3, [GARBAGE] * 3
+                send(m, "stale utime")
+            continue
+        m = PandaMessages().zero_command(7, wall_utime() - 200_000)
+        m.joint_torque = [GARBAGE] * 7
+        send(m, "expired")
+        if "theirs" in seen:
+            time.sleep(0.001)  # (not back to back: DrakeLcm would keep only the first of two)
+            m.utime = seen.pop("theirs")
+            send(m, "stale utime")
+
+
+# The Panda's step with softer rotational gains: the shipped ones (60, 60, 20 N m/rad at Ts = 5 ms)
+# leave a loop that a 1 ms delay changes by more than its own errors (simulate with
+# controller.computation_delay 0.001 against 0: 112%); at half of them, 5%. A real-time run takes
+# each command at the first plant step after it arrives, a millisecond late now and then.
+REAL_TIME = {"iiwa": ("case_a", {}), "panda": ("arm_pose_step", {"k_R: [60.0, 60.0, 20.0]": "k_R: [30.0, 30.0, 10.0]",
+                                                                 "duration: 3.0": "duration: 2.0"})}
+
+
+@pytest.mark.parametrize("kind", sorted(REAL_TIME))
+def test_a_real_time_run_tracks_as_run_does_and_refuses_and_counts_what_is_stale(tmp_path, kind):
+    """Real time (the plant on the wall clock): the same closed loop as `kdhd-drake run`, within what
+    a command taken a plant step late now and then can change (errors within 10% of their peak),
+    while stale commands with garbage torques come in; each refused and counted; the latency
+    statistics written."""
+    name, edits = REAL_TIME[kind]
+    text = (SCENARIOS / f"{name}.yaml").read_text()
+    for a, b in edits.items():
+        assert a in text
+        text = text.replace(a, b)
     s = tmp_path / "a.yaml"
-    s.write_text((SCENARIOS / "case_a.yaml").read_text() + "\nduration: 5.0\n")
+    s.write_text(text + ("\nduration: 2.0\n" if kind == "iiwa" else ""))
     url = _url()
     robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
-    time.sleep(0.3)
-    ctrl = subprocess.run(EXE + ["controller", str(s), "--lcm", url, "--out", str(tmp_path / "ctrl")], capture_output=True,
-                          text=True, timeout=120)
-    assert ctrl.returncode == 0, ctrl.stderr
-    assert robot.wait(timeout=120) == 0
+    stop, sent = threading.Event(), {}
+    vandal = threading.Thread(target=_stale_vandal, args=(url, kind, stop, sent), daemon=True)
+    vandal.start()
+    try:
+        time.sleep(0.3)
+        ctrl = subprocess.run(EXE + ["controller", str(s), "--lcm", url, "--out", str(tmp_path / "ctrl")], capture_output=True,
+                              text=True, timeout=300)
+        assert ctrl.returncode == 0, ctrl.stderr
+        assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
+    finally:
+        stop.set()
+        vandal.join(timeout=5)
+    header, data = _csv(tmp_path / "ctrl" / "signals.csv")
+    sig = simulate(load_scenario(s))
+    cols = [h for h in header if h.startswith("e_")]
+    hdr, tab = sig.columns()
+    assert len(sig.t) - 1 <= len(data) <= len(sig.t)  # (in real time the last sample may go unlogged)
+    ours, ref = data[:, [header.index(h) for h in cols]], tab[:len(data), [hdr.index(h) for h in cols]]
+    assert np.max(np.abs(ours - ref)) < 0.1 * np.max(np.abs(ref)), "real time does not track as the in-process run"
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    rejected = log["rejected"]
+    # Counted: all but the few a loaded bus may drop (DrakeLcm keeps one message per subscription
+    # between two reads: the bus issue); none applied (the tracking above).
+    assert sent.get("stale utime", 0) > 50
+    assert rejected.get("stale utime", 0) >= 0.9 * sent["stale utime"]
+    if kind == "panda":
+        assert sent["expired"] > 50
+        assert rejected.get("stale utime (more than 0.1 s from the wall clock)", 0) >= 0.9 * sent["expired"]
     lat = log["latency_s"]
     assert lat["count"] > 0.5 * log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
-    assert log["real_time_factor"] > 0 and "missed_deadlines" in log
+    assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2) and "missed_deadlines" in log
     hist = json.loads((tmp_path / "robot" / "latency.json").read_text())["histogram"]
     assert sum(hist["counts"]) == lat["count"] and hist["edges_ms"][-1] >= lat["max"] * 1e3 - 1e-9
-    assert (tmp_path / "robot" / "latency.png").stat().st_size > 0 and (tmp_path / "ctrl" / "signals.csv").exists()
+    assert (tmp_path / "robot" / "latency.png").stat().st_size > 0
 
 
 def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(tmp_path):
@@ -193,7 +329,8 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
     assert pos < 1e-12 and eff < 1e-12
     robot = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
     assert robot["messages"] == "panda" and robot["channels"] == ["PANDA_STATUS", "PANDA_COMMAND"]
-    assert robot["rejected"] == {} and robot["missed_deadlines"] == 0
+    _only_repeats_refused(robot)
+    assert robot["missed_deadlines"] == 0
 
 
 def test_the_panda_with_gravity_compensated_by_the_robot_tracks_as_the_in_process_run(tmp_path):

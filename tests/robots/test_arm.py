@@ -93,14 +93,16 @@ def test_a_general_small_wrench_displaces_the_pose_by_k_static_inverse_w(law):
     np.testing.assert_allclose(moved, expected, rtol=1e-3)
 
 
-def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds():
+@pytest.mark.parametrize("kind", ["dynamic", "classic"])
+def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds(kind):
     # Linear statics about the start posture q_n (e = 0 there; gravity cancels): a push F on the
     # elbow gives tau_ext = J_e^T F, and the equilibrium J^T K e + N (-K_n dq) + tau_ext = 0 with
     # e = -J dq gives (J^T K J + N K_n) dq = J_e^T F, N = I - J^T Jbar^T, Jbar = M^-1 J^T (J M^-1 J^T)^-1,
     # all from the plant at q_n (KDHDc: K the static stiffness).
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    s = load_scenario(SCENARIOS / "arm_nullspace.yaml")
+    # Classic: the same with N = I - J^T (J^+)^T, J^+ = J^T (J J^T)^-1 (the pseudo-inverse).
+    s = with_changes(load_scenario(SCENARIOS / "arm_nullspace.yaml"), {"serial.nullspace.kind": kind})
     r = resolve(s)
     kin = r.robot.kinematics
     q_n = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
@@ -110,7 +112,7 @@ def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds():
     elbow = plant.GetBodyByName("panda_link4").body_frame()
     J_e = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, elbow, np.zeros(3), W, W)
     M_inv = np.linalg.inv(plant.CalcMassMatrix(ctx))
-    J_bar = M_inv @ J.T @ np.linalg.inv(J @ M_inv @ J.T)
+    J_bar = M_inv @ J.T @ np.linalg.inv(J @ M_inv @ J.T) if kind == "dynamic" else J.T @ np.linalg.inv(J @ J.T)
     N = np.eye(7) - J.T @ J_bar.T
     K = np.diag([100.0, 100.0, 20.0, 2500.0, 2500.0, 2500.0])
     dq = np.linalg.solve(J.T @ K @ J + N @ (20.0 * np.eye(7)), J_e.T @ np.array(s.wrench.force_W))
@@ -124,8 +126,15 @@ def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds():
     start = elbow.CalcPoseInWorld(ctx).translation()
     np.testing.assert_allclose(moved - start, predicted, rtol=0, atol=0.03 * np.linalg.norm(predicted))
     assert np.linalg.norm(predicted) > 1e-3  # the elbow really moved (millimetres)
+    # The tool: x (-) x_d = J dq of the same statics. The dynamically consistent N leaves it all but
+    # still; the classic one lets the elbow's push into the task (J N = 0, but Jbar^T N != 0).
     tool = np.concatenate([_rotation_from_reference(sig), sig["x"][-1, 4:] - sig["xd"][-1, 4:]])
-    assert np.max(np.abs(tool[3:])) < 1e-4 and np.max(np.abs(tool[:3])) < 1e-3
+    tool_predicted = J @ dq
+    np.testing.assert_allclose(tool, tool_predicted, rtol=0, atol=0.05 * np.max(np.abs(tool_predicted)) + 2e-5)
+    if kind == "dynamic":
+        assert np.max(np.abs(tool[3:])) < 1e-4 and np.max(np.abs(tool[:3])) < 1e-3
+    else:
+        assert np.max(np.abs(tool[:3])) > 2e-3  # (the classic projector really differs)
 
 
 def test_the_shipped_arm_scenarios_run_and_press_the_table_with_the_series_stiffness(tmp_path):
@@ -143,6 +152,17 @@ def test_the_shipped_arm_scenarios_run_and_press_the_table_with_the_series_stiff
         assert col in header, col
     m = json.loads((tmp_path / "arm_reorient" / "metrics.json").read_text())
     assert max(m["e_max_mrad"]) < 50.0 and max(m["e_max_mm"]) < 10.0  # a 90 degree turn tracked within 3 degrees
+    # Back at the start and held 1.5 s, with gravity compensated and no wrench: at rest on the reference.
+    assert max(np.abs(m["final_rotation_mrad"])) < 1.0 and max(np.abs(m["final_displacement_mm"])) < 0.1
+    # The step: K_static^-1 W by hand (KDHD, eq. 22; K_static diagonal in W), after 2.5 s of it.
+    step = json.loads((tmp_path / "arm_pose_step" / "metrics.json").read_text())
+    k = [_k_static("KDHD", 60.0, 0.15), _k_static("KDHD", 60.0, 0.15), _k_static("KDHD", 20.0, 0.01)]
+    np.testing.assert_allclose(step["final_rotation_mrad"], np.array([0.5, -0.5, 0.3]) / k * 1e3, rtol=1e-2)
+    np.testing.assert_allclose(step["final_displacement_mm"], np.array([5.0, -5.0, 8.0]) / _k_static("KDHD", 1500.0, 4.0) * 1e3,
+                               rtol=1e-2)
+    # The elbow pushed: the tool holds its pose (the dynamically consistent null space).
+    held = json.loads((tmp_path / "arm_nullspace" / "metrics.json").read_text())
+    assert max(np.abs(held["final_rotation_mrad"])) < 1.0 and max(np.abs(held["final_displacement_mm"])) < 0.1
 
 
 @pytest.mark.parametrize("changes, error, text", [
@@ -194,3 +214,84 @@ def test_a_singular_configuration_is_reported():
     assert fault is not None and "singular" in fault and "0.0277" in fault
     handles.plant.SetPositions(ctx, robot.serial.q_guess)
     assert robot.health_fault(ctx, health) is None
+
+
+def _rot(axis, deg):
+    return Rotation.from_rotvec(np.radians(deg) * np.asarray(axis, float) / np.linalg.norm(axis)).as_matrix()
+
+
+# Turned principal frames with anisotropic gains (rows of R_WR / R_WP: the principal axes in W).
+R_WR, R_WP = _rot([1, 1, 1], 40.0), _rot([0, 0, 1], 30.0) @ _rot([1, 0, 0], 20.0)
+K_R, K_P = [80.0, 40.0, 20.0], [2500.0, 1500.0, 900.0]
+
+
+def _turned(**changes):
+    return _base(**{"controller.R_WR": R_WR.tolist(), "controller.R_WP": R_WP.tolist(), "controller.k_R": K_R,
+                    "controller.k_P": K_P, "controller.inertia_R": [0.15, 0.15, 0.01], **changes})
+
+
+def test_the_6x6_gains_in_turned_principal_frames_are_rt_diag_k_r():
+    # Eq. 8 for each block: K = R^T diag(k) R (the rows of R the principal axes in W), written out.
+    K = resolve(_turned(**{"controller.law": "KD"})).gains.K
+    by_hand = np.zeros((6, 6))
+    by_hand[:3, :3] = sum(k * np.outer(R_WR[i], R_WR[i]) for i, k in enumerate(K_R))
+    by_hand[3:, 3:] = sum(k * np.outer(R_WP[i], R_WP[i]) for i, k in enumerate(K_P))
+    np.testing.assert_allclose(K, by_hand, rtol=1e-12, atol=1e-12)
+    # Each principal axis is an eigenvector with its own stiffness.
+    for i in range(3):
+        np.testing.assert_allclose(K[:3, :3] @ R_WR[i], K_R[i] * R_WR[i], atol=1e-9)
+        np.testing.assert_allclose(K[3:, 3:] @ R_WP[i], K_P[i] * R_WP[i], atol=1e-9)
+
+
+def test_a_general_wrench_in_turned_principal_frames_displaces_the_pose_by_k_inverse_w():
+    # KD, so the static stiffness is K; at rest J^T (K e + W) + N tau_n = 0 and Jbar^T N = 0 give
+    # K e = -W exactly (the rotation-vector error of the measured pose from the reference is -e).
+    # Isotropic explicit dampings (the same in any frame) that settle the arm in 6 s.
+    F, M = np.array([5.0, -5.0, 8.0]), np.array([0.5, -0.5, 0.3])
+    sig = simulate(_turned(**{"controller.law": "KD", "controller.comparison": "", "controller.d_R": [2.0] * 3,
+                              "controller.d_P": [100.0] * 3, "duration": 6.0}))
+    K_Rw = sum(k * np.outer(R_WR[i], R_WR[i]) for i, k in enumerate(K_R))
+    K_Pw = sum(k * np.outer(R_WP[i], R_WP[i]) for i, k in enumerate(K_P))
+    expected = np.concatenate([np.linalg.solve(K_Rw, M), np.linalg.solve(K_Pw, F)])
+    moved = np.concatenate([_rotation_from_reference(sig), sig["x"][-1, 4:] - sig["xd"][-1, 4:]])
+    np.testing.assert_allclose(moved, expected, rtol=1e-3, atol=1e-6)
+
+
+def test_with_quaternion_errors_the_health_check_compares_the_angle_itself():
+    # k sin(theta/2) = M: 20 N m/rad and M = 20 sin(0.4) would settle at theta = 0.8 rad, beyond
+    # 0.5 rad; sin(theta/2) never exceeds 0.39, so a check of sin(theta/2) against 0.5 would let it pass.
+    with pytest.raises(SimulationHealthError, match="orientation error is 0.5.* above health.max_orientation_error_rad = 0.5"):
+        simulate(_base(**{"controller.law": "KD", "controller.orientation_error": "quaternion", "wrench.force_W": [0.0, 0.0, 0.0],
+                          "wrench.torque_W": [0.0, 0.0, 20.0 * math.sin(0.4)], "health.max_orientation_error_rad": 0.5,
+                          "duration": 3.0}))
+
+
+@pytest.mark.parametrize("kind", ["dynamic", "classic"])
+def test_the_null_space_projectors_have_their_defining_properties(kind):
+    # Away from singularities (no damping): N^2 = N; classic: J N = 0 (N = I - J^T (J^+)^T, with
+    # J^+ = J^T (J J^T)^-1 by hand) and N symmetric; dynamic: J M^-1 N = 0 (no task acceleration).
+    r = resolve(_base(**{"serial.nullspace.kind": kind}))
+    kin = r.robot.kinematics
+    rng = np.random.default_rng(3)
+    for q in [np.array(r.scenario.serial.q_guess)] + [np.array(r.scenario.serial.q_guess) + rng.uniform(-0.3, 0.3, 7) for _ in range(3)]:
+        J = kin.spatial_jacobian(q)
+        N = kin.nullspace_projector(q, J)
+        np.testing.assert_allclose(N @ N, N, atol=1e-9)
+        if kind == "classic":
+            np.testing.assert_allclose(N, np.eye(7) - J.T @ np.linalg.solve(J @ J.T, J), atol=1e-9)
+            np.testing.assert_allclose(J @ N, 0.0, atol=1e-9)
+        else:
+            M_inv = np.linalg.inv(kin.plant.CalcMassMatrix(kin._at(q)))
+            np.testing.assert_allclose(J @ M_inv @ N, 0.0, atol=1e-9 * np.max(np.abs(J @ M_inv)))
+            assert np.max(np.abs(J @ N)) > 1e-3  # (not the classic one)
+
+
+@pytest.mark.parametrize("s_min,lam2_share", [(0.0, 1.0), (0.025, 0.75), (0.05, 0.0), (0.2, 0.0)])
+def test_the_damped_inverse_follows_its_formula(s_min, lam2_share):
+    # lambda^2 = lambda_max^2 (1 - (s_min / eps)^2) below eps = 0.05, 0 from eps on (Nakamura and
+    # Hanafusa): at s_min = 0 the whole lambda_max^2, at eps/2 three quarters, at eps none.
+    from kdhd_drake.robots.serial import DAMPING_EPS, DAMPING_MAX, damped_inverse
+
+    assert (DAMPING_EPS, DAMPING_MAX) == (0.05, 0.05)
+    A = np.array([[2.0, 0.3], [0.3, 1e-4]])
+    np.testing.assert_allclose(damped_inverse(A, s_min), np.linalg.inv(A + lam2_share * 0.05 ** 2 * np.eye(2)), rtol=1e-12)

@@ -1,0 +1,63 @@
+# ruff: noqa: E501  (the mutations are exact source lines)
+"""Put each survivor bug of issue #30 into the code, run the tests meant to catch it, and put the code
+back: `.venv/bin/python tests/mutants/run_survivors.py [NAME-PREFIX ...]` prints CAUGHT or SURVIVED
+for each (not collected by pytest; it edits the sources while it runs, so run it alone)."""
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+M = [
+ ("1a R_WR as R diag R^T", "kdhd_drake/scenario/resolve.py", "R[:3, :3], R[3:, 3:] = R_WR, R_WP", "R[:3, :3], R[3:, 3:] = R_WR.T, R_WP",
+  "tests/robots/test_arm.py -k 'turned'"),
+ ("1b R_WP as R diag R^T", "kdhd_drake/scenario/resolve.py", "R[:3, :3], R[3:, 3:] = R_WR, R_WP", "R[:3, :3], R[3:, 3:] = R_WR, R_WP.T",
+  "tests/robots/test_arm.py -k 'turned'"),
+ ("2 classic branch broken", "kdhd_drake/robots/serial.py", "J_bar = J.T @ damped_inverse(J @ J.T, s_min)",
+  "J_bar = M_inv_c = np.linalg.inv(self.plant.CalcMassMatrix(self._at(q))) @ J.T @ damped_inverse(J @ np.linalg.inv(self.plant.CalcMassMatrix(self._at(q))) @ J.T, s_min)",
+  "tests/robots/test_arm.py -k 'projectors or elbow'"),
+ ("3 constant lambda^2", "kdhd_drake/robots/serial.py", "lam2 = DAMPING_MAX ** 2 * (1.0 - (s_min / DAMPING_EPS) ** 2) if s_min < DAMPING_EPS else 0.0",
+  "lam2 = DAMPING_MAX ** 2 if s_min < DAMPING_EPS else 0.0", "tests/robots/test_arm.py -k damped"),
+ ("4 quaternion threshold on sin(theta/2)", "kdhd_drake/systems/impedance_controller.py", "                angle = 2.0 * math.asin(min(angle, 1.0))\n",
+  "                pass\n", "tests/robots/test_arm.py -k quaternion_errors"),
+ ("5a real time accepts stale", "kdhd_drake/app/bridge.py", "reason = msgs.validate(cmd, nq, expected_utime, newest_utime, None if lockstep else wall_utime())",
+  "reason = msgs.validate(cmd, nq, expected_utime, newest_utime if lockstep else None, None if lockstep else wall_utime())",
+  "tests/app/test_bridge.py -k real_time"),
+ ("5b Panda commands stamped 0.2 s old", "kdhd_drake/app/bridge.py", "def wall_utime() -> int:\n    \"\"\"The wall clock [us since the epoch], as the Panda driver stamps its status and checks commands.\"\"\"\n    return time.time_ns() // 1000",
+  "def wall_utime() -> int:\n    \"\"\"The wall clock [us since the epoch], as the Panda driver stamps its status and checks commands.\"\"\"\n    return time.time_ns() // 1000 - (200_000 if 'controller' in sys.argv else 0)",
+  "tests/app/test_bridge.py -k 'real_time and panda'"),
+ ("6a watchdog holds the last effort", "kdhd_drake/app/bridge.py", "            forward(msgs.zero_command(nq, utime).encode())\n", "",
+  "tests/app/test_bridge.py -k watchdog"),
+ ("6b damping not restored", "kdhd_drake/app/bridge.py", "                for j, c in zip(actuated, normal_damping):\n                    j.SetDamping(plant_ctx, c)\n", "",
+  "tests/app/test_bridge.py -k watchdog"),
+ ("7 gain one sample late", "kdhd_drake/systems/impedance_controller.py", "                law.gains = self._live[1](v)\n",
+  "                self._late = self._live[1](v)\n", "tests/app/test_interactive.py -k standing"),
+ ("8a reset keeps the push", "kdhd_drake/app/interactive.py", "        self.wrench_W, self._push_until = np.zeros(6), -1.0\n        self._build(self.r.scenario, None)",
+  "        self._build(self.r.scenario, None)", "tests/app/test_interactive.py -k stated_duration"),
+ ("8b push one sample longer", "kdhd_drake/app/interactive.py", "        self._push_until = self.t + duration_s", "        self._push_until = self.t + duration_s + self.r.Ts",
+  "tests/app/test_interactive.py -k stated_duration"),
+ ("9 rotation shown as |e_p|", "kdhd_drake/app/interactive.py", "e_p = e[3:] if self.s.task.name == \"pose\" else e[:3]", "e_p = e[:3]",
+  "tests/app/test_interactive.py -k logged_pose"),
+ ("10 live gains with dc_gain None", "kdhd_drake/app/interactive.py", "return controller_gains(with_changes(r.scenario, changes).controller, self.task, r.gains.dc_gain)",
+  "return controller_gains(with_changes(r.scenario, changes).controller, self.task, None)", "tests/app/test_interactive.py -k oustaloup"),
+]
+only = sys.argv[1:]
+for name, path, old, new, tests in M:
+    if only and not any(name.startswith(o) for o in only):
+        continue
+    p = ROOT / path
+    text = p.read_text()
+    assert text.count(old) == 1, (name, text.count(old))
+    if name.startswith("5b"):
+        new_text = text.replace(old, new)
+        if "import sys" not in new_text:
+            new_text = new_text.replace("import time\n", "import sys\nimport time\n", 1)
+    else:
+        new_text = text.replace(old, new)
+    p.write_text(new_text)
+    try:
+        r = subprocess.run(f"{ROOT}/.venv/bin/python -m pytest -q -x -p no:cacheprovider {tests}", shell=True, cwd=ROOT,
+                           capture_output=True, text=True, timeout=900)
+        last = [l for l in r.stdout.splitlines() if l.strip()][-1]
+        print(f"{'CAUGHT' if r.returncode else 'SURVIVED'}  {name}: {last}", flush=True)
+    finally:
+        p.write_text(text)
