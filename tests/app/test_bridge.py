@@ -262,11 +262,13 @@ def _stale_vandal(url, kind, stop, sent):
             send(m, "stale utime")
 
 
-# The Panda's step with softer rotational gains: the shipped ones (60, 60, 20 N m/rad at Ts = 5 ms)
+# The Panda's step with softer gains: the shipped ones (1500 N/m, 60, 60, 20 N m/rad at Ts = 5 ms)
 # leave a loop that a 1 ms delay changes by more than its own errors (simulate with
-# controller.computation_delay 0.001 against 0: 112%); at half of them, 5%. A real-time run takes
-# each command at the first plant step after it arrives, a millisecond late now and then.
+# controller.computation_delay 0.001 against 0: 112%; 2 ms: 206% with the rotations halved); with
+# 500 N/m and (30, 30, 10) N m/rad, 5% at 1 ms and 11% at 2 ms. A real-time run takes each command
+# at the first plant step after it arrives: a millisecond late now and then, more under load.
 REAL_TIME = {"iiwa": ("case_a", {}), "panda": ("arm_pose_step", {"k_R: [60.0, 60.0, 20.0]": "k_R: [30.0, 30.0, 10.0]",
+                                                                 "k_P: [1500.0, 1500.0, 1500.0]": "k_P: [500.0, 500.0, 500.0]",
                                                                  "duration: 3.0": "duration: 2.0"})}
 
 
