@@ -1,17 +1,15 @@
 # The Panda pressing its tool (a sphere 20 mm in front of the tool point) on a table while holding
 # its orientation: down at 0.1 m/s until the reference is 20 mm past the table's surface, then hold.
 # At rest the table pushes back with k_s k_e / (k_s + k_e) 0.02 m, k_s the controller's 1500 N/m.
-#   kdhd-drake run scenarios/arm_contact.yaml --out out/arm_contact
+#   kdhd-drake run scenarios/arm_contact.yaml --out /tmp/kdhd/arm_contact
 name: arm_contact_KDHDc
-robot: serial
-serial:
+robot: !Serial
   model: panda.urdf
   end_effector_frame: panda_tool
   coordinates: pose
   q_guess: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
   nullspace: {kind: dynamic, stiffness: [10.0], damping: [1.0]}
-plant:
-  gravity: true
+gravity: true
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: similar   # SAP's solver, with Hunt-Crossley dissipation

@@ -1,17 +1,15 @@
 # The Panda holding its tool's pose (stiff task impedance) while its elbow is pushed sideways,
 # along the elbow's self-motion (-y_W at the ready pose) from t = 0.5 s: the elbow yields by the
 # null-space stiffness, the tool stays where it is.
-#   kdhd-drake run scenarios/arm_nullspace.yaml --out out/arm_nullspace
+#   kdhd-drake run scenarios/arm_nullspace.yaml --out /tmp/kdhd/arm_nullspace
 name: arm_nullspace_KDHDc
-robot: serial
-serial:
+robot: !Serial
   model: panda.urdf
   end_effector_frame: panda_tool
   coordinates: pose
   q_guess: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
   nullspace: {kind: dynamic, stiffness: [20.0], damping: [2.0]}   # N m/rad, N m s/rad, toward the start posture
-plant:
-  gravity: true
+gravity: true
 plant_config:
   time_step: 0.001
 controller:

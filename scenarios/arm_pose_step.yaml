@@ -1,17 +1,15 @@
 # The Franka Emika Panda (models/panda.urdf), impedance on the whole pose (serial.coordinates: pose),
 # at rest in Franka's "ready" pose, pushed from t = 0.5 s by a step wrench on the tool (a force and a
 # torque, W frame). The null space holds the start posture.
-#   kdhd-drake run scenarios/arm_pose_step.yaml --out out/arm_step
+#   kdhd-drake run scenarios/arm_pose_step.yaml --out /tmp/kdhd/arm_step
 name: arm_pose_step_KDHD
-robot: serial
-serial:
+robot: !Serial
   model: panda.urdf
   end_effector_frame: panda_tool
   coordinates: pose
   q_guess: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
   nullspace: {kind: dynamic, stiffness: [10.0], damping: [1.0]}
-plant:
-  gravity: true                      # compensated from the plant's gravity generalized forces
+gravity: true                      # compensated from the plant's gravity generalized forces
 plant_config:
   time_step: 0.001
 controller:

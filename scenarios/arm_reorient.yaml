@@ -1,16 +1,14 @@
 # The Panda moving its tool 0.1 m along x, y and down in 1.5 s while turning it 90 degrees about its
 # axis (the orientation by slerp, Drake's PiecewiseQuaternionSlerp), holding, and coming back.
-#   kdhd-drake run scenarios/arm_reorient.yaml --out out/arm_reorient
+#   kdhd-drake run scenarios/arm_reorient.yaml --out /tmp/kdhd/arm_reorient
 name: arm_reorient_KDHD
-robot: serial
-serial:
+robot: !Serial
   model: panda.urdf
   end_effector_frame: panda_tool
   coordinates: pose
   q_guess: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
   nullspace: {kind: dynamic, stiffness: [10.0], damping: [1.0]}
-plant:
-  gravity: true
+gravity: true
 plant_config:
   time_step: 0.001
 controller:

@@ -12,8 +12,8 @@ trajectory:
   displacement_W: [0.1, 0.1, 0.1]  # m
   t_ramp: 0.5           # s
   t_stop: 3.0           # s
-plant:
-  gravity: false
+robot: !Puu3
   leg_inertia: thin_rod # or point_mass
+gravity: false
 plant_config:           # Drake's MultibodyPlantConfig
   time_step: 0.001      # s, the plant's discrete step (SAP)

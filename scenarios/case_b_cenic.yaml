@@ -1,6 +1,6 @@
 # Case study B on a continuous plant integrated by Drake's error-controlled CENIC (README: "The
 # plant's discretisation error"), with the same loop closures as the 1 ms SAP plant.
-#   kdhd-drake run scenarios/case_b_cenic.yaml --out out/bc
+#   kdhd-drake run scenarios/case_b_cenic.yaml --out /tmp/kdhd/bc
 name: case_b_KDHDc_cenic
 controller:
   law: KDHDc

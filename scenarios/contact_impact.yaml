@@ -1,6 +1,6 @@
 # Contact at speed: the reference flies the tool at 0.2 m/s from 50 mm above the wall to 20 mm past
 # its surface, then holds (the first contact happens at speed).
-#   kdhd-drake run scenarios/contact_impact.yaml --out out/impact
+#   kdhd-drake run scenarios/contact_impact.yaml --out /tmp/kdhd/impact
 name: contact_impact_KDHDc
 controller:
   law: KDHDc

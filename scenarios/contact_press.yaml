@@ -1,7 +1,7 @@
 # Contact: the tool (a 20 mm sphere 30 mm below the platform) is pressed into a wall (a half-space
 # at z = -0.45 m, point contact 1e5 N/m) by a reference that moves at 20 mm/s to 20 mm past the
 # wall's surface, then holds. Run with KD, KDHD, KDHDc by examples/contact_study.py.
-#   kdhd-drake run scenarios/contact_press.yaml --out out/press
+#   kdhd-drake run scenarios/contact_press.yaml --out /tmp/kdhd/press
 name: contact_press_KDHDc
 controller:
   law: KDHDc

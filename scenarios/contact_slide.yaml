@@ -1,7 +1,7 @@
 # Press, then slide: the tool is pressed 20 mm past the wall's surface, then the reference moves
 # 50 mm along x_W at 50 mm/s with Coulomb friction (static 0.4, dynamic 0.3), then holds. The
 # tangential tracking error and the friction force are the questions.
-#   kdhd-drake run scenarios/contact_slide.yaml --out out/slide
+#   kdhd-drake run scenarios/contact_slide.yaml --out /tmp/kdhd/slide
 name: contact_slide_KDHDc
 controller:
   law: KDHDc

@@ -1,17 +1,15 @@
 # The SCARA example (examples/scara_kdhd.py) as a scenario: a rectangular approach/depart reference
 # (down, across with a 45° turn of the tool, up) and a push on the tool from t = 1 s.
-#   kdhd-drake run scenarios/scara_approach.yaml --out out/scara
+#   kdhd-drake run scenarios/scara_approach.yaml --out /tmp/kdhd/scara
 name: scara_KDHD
-robot: serial
-serial:
+robot: !Serial
   model: scara.sdf                 # models/scara.sdf
   end_effector_frame: tool_frame
   coordinates: schoenflies         # x, y, z [m] and yaw [rad]
   q_guess: [0.3, 1.2, 0.0, 0.0]
 plant_config:
   time_step: 0.001
-plant:
-  gravity: true                    # compensated from the plant's gravity generalized forces
+gravity: true                    # compensated from the plant's gravity generalized forces
 controller:
   law: KDHD
   k_P: [3000.0, 1000.0, 2000.0, 20.0]   # N/m x3, N m/rad

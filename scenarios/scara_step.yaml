@@ -2,8 +2,7 @@
 # wrench on the tool (a force and a torque about z), stiffness in a principal frame rotated 30°
 # about z (non-diagonal in W).
 name: scara_step_KDHDc
-robot: serial
-serial:
+robot: !Serial
   model: scara.sdf
   end_effector_frame: tool_frame
   coordinates: schoenflies
@@ -20,6 +19,5 @@ trajectory:
 wrench:
   force_W: [20.0, -10.0, 15.0]
   torque_W: [0.0, 0.0, 0.5]
-plant:
-  gravity: true
+gravity: true
 duration: 3.0

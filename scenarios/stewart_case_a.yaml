@@ -1,12 +1,11 @@
-# Case study A of the paper in six coordinates, on the Gough–Stewart platform (6-UPS, robot: stewart):
+# Case study A of the paper in six coordinates, on the Gough–Stewart platform (6-UPS, robot: !Stewart):
 # the four-phase trapezoid applied to a pose displacement, 30 mm along x, y, z and 5 degrees in roll,
 # pitch and yaw, out in t_ramp, held t_stop, back, held. Gains per axis from Table 2 (the comparison),
 # with the platform's 3 kg for the translations and its inertia per rotational axis.
-#   kdhd-drake run scenarios/stewart_case_a.yaml --out out/stewart_a
+#   kdhd-drake run scenarios/stewart_case_a.yaml --out /tmp/kdhd/stewart_a
 name: stewart_case_a_I_KDHD_ramp0.5
-robot: stewart                        # the reference design: stewart.* (see StewartConfig)
-plant:
-  gravity: false                      # as in the paper's case studies
+robot: !Stewart {}                    # the reference design (its keys: the Stewart variant's)
+gravity: false                      # as in the paper's case studies
 plant_config:
   time_step: 0.001
 controller:

@@ -105,17 +105,21 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the robot advances one control period only when the command for it has arrived (deterministic)")
         b.add_argument("--out", default=None, help="output folder")
         b.add_argument("--channel-prefix", default=None,
-                       help="channels PREFIX_STATUS and PREFIX_COMMAND (default: PANDA with the Panda's messages, as its driver; else KDHD)")
+                       help="channels PREFIX_STATUS and PREFIX_COMMAND (default: the scenario's driver.channel_prefix: PANDA for "
+                            "!PandaDriver, as the Franka driver, KDHD for !IiwaDriver)")
         b.add_argument("--messages", choices=("iiwa", "panda"), default=None,
-                       help="Drake's message types: lcmt_panda_* (default for the Panda) or lcmt_iiwa_* (any joint count; default otherwise)")
-        b.add_argument("--gravity-by", choices=("controller", "robot"), default="controller",
-                       help="who adds gravity compensation tau_g(q): the controller (default), or the robot, as Franka's FCI "
-                            "does (then the command leaves it out; both sides must agree)")
+                       help="the driver's message types, over the scenario's driver: lcmt_panda_* (!PandaDriver, the default for "
+                            "the Panda model) or lcmt_iiwa_* (!IiwaDriver, any joint count, the default otherwise)")
+        b.add_argument("--gravity-by", choices=("controller", "robot"), default=None,
+                       help="who adds gravity compensation tau_g(q) (default: the scenario's driver.gravity_by, controller): the "
+                            "controller, or the robot, as Franka's FCI does (then the command leaves it out; both sides must agree)")
         if name == "robot":
-            b.add_argument("--command-timeout", type=_positive_int, default=3, metavar="SAMPLES",
-                           help="samples without a valid command before the watchdog's safe behaviour")
-            b.add_argument("--lockstep-wait", type=float, default=5.0, metavar="SECONDS",
-                           help="lock-step: how long to wait (repeating the status) for a sample's command before counting it missed")
+            b.add_argument("--command-timeout", type=_positive_int, default=None, metavar="SAMPLES",
+                           help="samples without a valid command before the watchdog's safe behaviour (default: the scenario's "
+                                "driver.command_timeout_samples, 3)")
+            b.add_argument("--lockstep-wait", type=float, default=None, metavar="SECONDS",
+                           help="lock-step: how long to wait (repeating the status) for a sample's command before counting it missed "
+                                "(default: the scenario's driver.lockstep_wait_s, 5 s)")
         else:
             b.add_argument("--until", type=float, default=None, metavar="SECONDS",
                            help="stop after answering the status of this time (as a crash would: for watchdog tests)")
@@ -127,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     it.add_argument("--record-seconds", type=float, default=10.0, metavar="SECONDS",
                     help="record: the signals and the Meshcat recording of the last this many seconds")
     it.add_argument("--duration", type=float, default=None, help="stop after this much simulated time [s] (default: the stop button)")
+    mg = sub.add_parser("migrate", help="rewrite scenario files of the old form (robot: serial beside serial:, plant:) in the new one")
+    mg.add_argument("files", nargs="+", metavar="FILE", help="scenario YAML files (each rewritten in place; comments are not kept)")
+    mg.add_argument("--print", action="store_true", help="print the new form instead of writing it")
     wm = sub.add_parser("write-model", help="write the 3-PUU's and the Stewart platform's SDF and the Panda's URDF from their parameters")
     wm.add_argument("--out", required=True, help="folder to write them into (created if needed)")
     wm.add_argument("--overwrite-shipped", action="store_true",
@@ -196,6 +203,14 @@ def main(argv=None) -> int:
                                       args.duration if args.duration else math.inf, record_s=args.record_seconds)
             print(f"interactive: {session.t:.2f} s, {len(session.changes)} changes; wrote {args.out}/"
                   "session.json, signals.csv, recording.html")
+        elif args.command == "migrate":
+            from ..scenario.migrate import migrate_file
+
+            for f in args.files:
+                text, notes = migrate_file(f, write=not args.print)
+                if args.print:
+                    print(text, end="")
+                print(f"{f}: {'; '.join(notes) if notes else 'migrated'}", file=sys.stderr if args.print else sys.stdout)
         elif args.command == "write-model":
             from ..robots import stewart
             from ..robots.model_files import models_dir

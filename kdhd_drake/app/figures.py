@@ -105,3 +105,21 @@ def table3_difference_map(out, diffs_by_label):
     save_figure(fig, out / name, dpi=120)
     plt.close(fig)
     return name
+
+
+def latency_figure(path, edges, counts, lat: dict, missed: int, Ts=None):
+    """The bus's latency histogram (status sent -> its command at the robot), with the period Ts
+    (a deadline) marked: ``edges`` [ms] and ``counts`` of the histogram, ``lat`` its statistics [s]."""
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    ax.bar(edges[:-1], counts, width=np.diff(edges), align="edge", color="tab:blue")
+    if Ts:
+        ax.axvline(Ts * 1e3, color="tab:red", lw=1, label=f"Ts = {Ts * 1e3:g} ms (a deadline)")
+        ax.legend()
+    ax.set_xlabel("status sent -> its command at the robot [ms]")
+    ax.set_ylabel("commands")
+    ax.set_yscale("log")
+    ax.set_title(f"latency: median {lat['median'] * 1e3:.2f} ms, 99th percentile {lat['p99'] * 1e3:.2f} ms, "
+                 f"{missed} missed", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)

@@ -17,3 +17,15 @@ def field_doc(cls, name: str) -> tuple[str, str]:
     """(doc, unit) of field ``name`` of the dataclass ``cls``; ("", "") where it has none."""
     f = {f.name: f for f in dataclasses.fields(cls)}[name]
     return f.metadata.get("doc", ""), f.metadata.get("unit", "")
+
+
+def with_resolved_types(cls):
+    """A dataclass decorator: each field's type as a type, not the string that ``from __future__
+    import annotations`` leaves (Drake's YAML reads a variant's fields by their types)."""
+    import typing
+
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        f.type = hints[f.name]
+    cls.__annotations__ = {name: hints[name] for name in cls.__dict__.get("__annotations__", {})}
+    return cls

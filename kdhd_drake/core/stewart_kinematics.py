@@ -20,6 +20,7 @@ platform and legs by virtual work, tau_g = J_p^-T dV/dxi.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -28,6 +29,7 @@ import numpy as np
 
 from .control import RobotKinematics
 from .errors import WorkspaceError
+from .fields import documented, with_resolved_types
 from .linalg import solve
 from .rotation import axis_angle_to_matrix, matrix_to_quat, quat_to_matrix
 from .task_space import TaskSpace
@@ -35,27 +37,33 @@ from .task_space import TaskSpace
 G = 9.81  # m/s^2
 
 
-@dataclass(frozen=True)
-class StewartGeometry:
-    """The reference design (SI units, angles in degrees). Masses: platform a uniform disc of radius
-    ``platform_disc_radius`` and thickness ``platform_thickness``; each leg a cylinder (from its base
-    joint) and a rod (ending at its platform joint), uniform, of the stated lengths."""
+@with_resolved_types
+@dataclass
+class StewartDesign:
+    """The platform's design, SI units and degrees (the reference design by default): each field
+    declared here once, with its unit; :func:`geometry_of` derives the frozen :class:`StewartGeometry`."""
 
-    base_radius: float = 0.20
-    platform_radius: float = 0.10
-    pair_half_angle_deg: float = 10.0
-    home_height: float = 0.30
-    m_platform: float = 3.0
-    platform_disc_radius: float = 0.12
-    platform_thickness: float = 0.01
-    m_cylinder: float = 0.8
-    cylinder_length: float = 0.20
-    m_rod: float = 0.4
-    rod_length: float = 0.20
-    stroke_min: float = 0.25  # leg length limits [m]
-    stroke_max: float = 0.42
-    cone_limit_deg: float = 50.0  # largest angle of a leg from the base normal (its U joint's cone)
-    max_condition: float = 1e3  # a pose with cond(J_p) above this is refused as near-singular
+    base_radius: float = documented(0.20, unit="m", doc="The circle of the base joints, in pairs at +-pair_half_angle_deg about 0, 120 and 240 deg.")
+    platform_radius: float = documented(0.10, unit="m", doc="The circle of the platform joints, in pairs about 60, 180 and 300 deg.")
+    pair_half_angle_deg: float = documented(10.0, unit="deg", doc="Half the angle between the two joints of a pair.")
+    home_height: float = documented(0.30, unit="m", doc="The home pose's height above the base (level).")
+    m_platform: float = documented(3.0, unit="kg", doc="The platform's mass, a uniform disc.")
+    platform_disc_radius: float = documented(0.12, unit="m", doc="The platform disc's radius.")
+    platform_thickness: float = documented(0.01, unit="m", doc="The platform disc's thickness.")
+    m_cylinder: float = documented(0.8, unit="kg", doc="Each leg's cylinder mass (uniform, from its base joint).")
+    cylinder_length: float = documented(0.20, unit="m", doc="Each leg's cylinder length.")
+    m_rod: float = documented(0.4, unit="kg", doc="Each leg's rod mass (uniform, to its platform joint).")
+    rod_length: float = documented(0.20, unit="m", doc="Each leg's rod length.")
+    stroke_min: float = documented(0.25, unit="m", doc="The shortest leg length.")
+    stroke_max: float = documented(0.42, unit="m", doc="The longest leg length.")
+    cone_limit_deg: float = documented(50.0, unit="deg", doc="A leg's largest angle from the base normal (its universal joint's cone).")
+
+
+MAX_CONDITION = 1e3  # a pose with cond(J_p) above this is refused as near-singular
+
+
+class _GeometryOfDesign:
+    """What follows from a design (the joints, the home pose, the platform's inertia), computed once."""
 
     @cached_property
     def base_angles(self) -> np.ndarray:
@@ -89,6 +97,20 @@ class StewartGeometry:
         """Principal inertias of the platform disc about x, y, z [kg m^2]."""
         m, r, h = self.m_platform, self.platform_disc_radius, self.platform_thickness
         return np.array([m * (3 * r * r + h * h) / 12, m * (3 * r * r + h * h) / 12, m * r * r / 2])
+
+
+# The frozen geometry: the design's fields (declared once, in StewartDesign) and max_condition,
+# with what follows from them computed once; hashable, so that it can key caches.
+StewartGeometry = dataclasses.make_dataclass(
+    "StewartGeometry", [(f.name, f.type, dataclasses.field(default=f.default, metadata=f.metadata))
+                        for f in dataclasses.fields(StewartDesign)] + [("max_condition", float, MAX_CONDITION)],
+    bases=(_GeometryOfDesign,), frozen=True, module=__name__)
+StewartGeometry.__doc__ = "The platform's frozen geometry (:class:`StewartDesign`'s fields and ``max_condition``)."
+
+
+def geometry_of(design: StewartDesign) -> StewartGeometry:
+    """The frozen geometry of a design (the reference design: :data:`DEFAULT_GEOMETRY`)."""
+    return StewartGeometry(**{f.name: getattr(design, f.name) for f in dataclasses.fields(StewartDesign)})
 
 
 DEFAULT_GEOMETRY = StewartGeometry()

@@ -72,6 +72,29 @@ class TaskSpace:
         """Size of the pose x (the reference x_d, the forward kinematics)."""
         return {"translation": self.size, "schoenflies": 4, "pose": 7}[self.name]
 
+    @cached_property
+    def full_pose(self) -> bool:
+        """The whole pose: an orientation on SO(3) (a quaternion in x, three rotational coordinates)."""
+        return self.name == "pose"
+
+    @cached_property
+    def yaw(self) -> bool:
+        """Schoenflies motion: one rotational coordinate, the yaw about z_W (in x and in e)."""
+        return self.name == "schoenflies"
+
+    def position(self, x) -> np.ndarray:
+        """The position part of a pose x (the tool point or platform origin in W)."""
+        x = np.asarray(x)
+        return x[4:7] if self.full_pose else x[:min(3, self.size)]
+
+    def translation_error(self, e) -> np.ndarray:
+        """The translational coordinates of an error (or twist, wrench) in the task coordinates."""
+        return np.asarray(e)[~self.rotational]
+
+    def rotation_error(self, e) -> np.ndarray:
+        """The rotational coordinates of an error (a rotation vector for a full pose, the yaw)."""
+        return np.asarray(e)[self.rotational]
+
     @property
     def rotational(self) -> np.ndarray:
         """Which error coordinates are rotations (rad) rather than translations (m)."""

@@ -8,19 +8,17 @@ from typing import Optional
 import numpy as np
 
 from ..core.control import RobotKinematics
-from ..core.fields import documented
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])  # m/s^2, W frame
 
 
-@dataclass
-class PlantConfig:
-    """The robot's physics beyond Drake's MultibodyPlantConfig."""
+ROBOT_KEY = "robot"  # the scenario's section of the robot's variant
 
-    gravity: bool = documented(False, doc=(
-        "g = 9.81 m/s^2 along -z_W, compensated by the controller's tau_g (the paper's case studies run without it)."))
-    leg_inertia: str = documented("thin_rod", doc=(
-        "The 3-PUU's legs: `thin_rod` (the paper as written) or `point_mass` (each leg's mass at mid-length); ignored by the other robots."))
+
+def robot_key(name: str) -> str:
+    """A robot variant's field as the scenario key a user wrote (``robot.model``): the one prefix
+    of every error about a robot's own configuration."""
+    return f"{ROBOT_KEY}.{name}"
 
 
 @dataclass(eq=False)
@@ -84,6 +82,14 @@ class Robot(ABC):
     """
 
     kinematics: RobotKinematics
+    config_type: type  # the scenario's robot variant (a dataclass, tagged in YAML by its name) this robot is made from
+
+    @classmethod
+    @abstractmethod
+    def from_config(cls, config, gravity: bool, plant_config, orientation_error: str) -> "Robot":
+        """The robot of a scenario's ``robot`` variant (an instance of ``config_type``), with gravity
+        (compensated by the controller) or not, the plant's MultibodyPlantConfig and the task's
+        orientation error; a bad field is a ConfigError named by :func:`robot_key`."""
 
     @property
     def num_x(self) -> int:

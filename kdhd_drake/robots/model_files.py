@@ -15,7 +15,7 @@ def models_dir() -> Path:
     return Path(str(files("kdhd_drake.models")))
 
 
-def model_file(name: str, parameter: str = "serial.model") -> Path:
+def model_file(name: str, parameter: str = "robot.model") -> Path:
     """``name`` as an existing model file: absolute, relative to the working folder, or in the
     package's models; else a ConfigError naming ``parameter``."""
     p = Path(name)

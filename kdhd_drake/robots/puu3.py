@@ -18,10 +18,11 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
 from ..core.errors import ConfigError, WorkspaceError
+from ..core.fields import documented, with_resolved_types
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, Puu3Kinematics, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, add_model_plant, set_joint_damping
+from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .puu3_model import PERPENDICULARITY_ARM, sdf_path
 
@@ -55,20 +56,29 @@ class Puu3Handles(RobotHandles):
         return p_leg, p_plat
 
 
+@with_resolved_types
+@dataclass
+class Puu3:
+    """The paper's 3-PUU parallel robot (``robot: !Puu3 {...}``, the default robot)."""
+
+    leg_inertia: str = documented("thin_rod", doc=(
+        "The legs: `thin_rod` (the paper as written) or `point_mass` (each leg's mass at mid-length)."))
+
+
 def add_3puu(builder: DiagramBuilder, plant_config: Optional[MultibodyPlantConfig] = None,
-             config: Optional[PlantConfig] = None, geom: Puu3Geometry = DEFAULT_GEOMETRY,
+             config: Optional[Puu3] = None, gravity: bool = False, geom: Puu3Geometry = DEFAULT_GEOMETRY,
              prefix: str = "", friction=None, contact=None) -> Puu3Handles:
     """Add the 3-PUU plant (finalized, with its closure constraints) and a SceneGraph to ``builder``.
 
     ``plant_config``: Drake's MultibodyPlantConfig (default :func:`default_plant_config`).
+    ``config``: the robot's variant (its legs' inertia); ``gravity``: g along -z_W in the plant.
     ``prefix`` starts the names of the plant and SceneGraph systems (for several robots in one builder).
     ``friction`` (a FrictionConfig): viscous damping of the sliders and of the universal joints.
     ``contact`` = (ToolConfig, [EnvironmentObject]): a tool on the platform and objects in the world.
     """
-    config = config or PlantConfig()
+    config = config or Puu3()
     plant_config = plant_config or default_plant_config()
-    plant, scene_graph, instance = add_model_plant(builder, plant_config, sdf_path(config.leg_inertia), config.gravity,
-                                                   prefix)
+    plant, scene_graph, instance = add_model_plant(builder, plant_config, sdf_path(config.leg_inertia), gravity, prefix)
     platform = plant.GetBodyByName("platform", instance)
     legs = [plant.GetBodyByName(f"leg_{k}", instance) for k in (1, 2, 3)]
     sliders = [plant.GetBodyByName(f"slider_{k}", instance) for k in (1, 2, 3)]
@@ -215,14 +225,21 @@ SIGNALS = {
 class Puu3Robot(Robot):
     """The paper's 3-PUU parallel robot (Section 4, Table 1), x = platform origin in W."""
 
-    def __init__(self, config: Optional[PlantConfig] = None, geometry: Puu3Geometry = DEFAULT_GEOMETRY):
-        self.config = config or PlantConfig()
+    config_type = Puu3
+
+    def __init__(self, config: Optional[Puu3] = None, gravity: bool = False, geometry: Puu3Geometry = DEFAULT_GEOMETRY):
+        self.config = config or Puu3()
+        self.gravity = bool(gravity)
         sdf_path(self.config.leg_inertia)  # refuses an unknown leg model now, not at the first plant
         self.geometry = geometry
-        self.kinematics = Puu3Kinematics(geometry, GRAVITY_W if self.config.gravity else np.zeros(3))
+        self.kinematics = Puu3Kinematics(geometry, GRAVITY_W if self.gravity else np.zeros(3))
+
+    @classmethod
+    def from_config(cls, config, gravity, plant_config, orientation_error):
+        return cls(config, gravity)
 
     def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
-        return add_3puu(builder, plant_config, self.config, self.geometry, prefix, friction, contact)
+        return add_3puu(builder, plant_config, self.config, self.gravity, self.geometry, prefix, friction, contact)
 
     def add_sensors(self, builder, handles, prefix=""):
         sensors = add_slider_sensors(builder, handles, prefix + "sensors")
@@ -258,7 +275,8 @@ class Puu3Robot(Robot):
 
     def inertia_at(self, x_start, handles=None, plant_config=None):
         """M_x at ``x_start`` (:func:`platform_inertia`) from the plant of ``handles``, or from one of its own."""
-        return platform_inertia(handles or add_3puu(DiagramBuilder(), plant_config, self.config, self.geometry), x_start)
+        return platform_inertia(handles or add_3puu(DiagramBuilder(), plant_config, self.config, self.gravity, self.geometry),
+                                x_start)
 
     def run_metrics(self, signals):
         return {"max_closure_error_m": float(np.max(signals["closure"])),

@@ -42,7 +42,9 @@ SDF_NAMES = {"thin_rod": "3puu.sdf", "point_mass": "3puu_point_mass_legs.sdf"}
 
 def sdf_path(leg_inertia: str) -> Path:
     """The installed model file of the 3-PUU with legs of ``leg_inertia`` (one of LEG_INERTIA_MODELS)."""
-    return models_dir() / SDF_NAMES[check_choice(leg_inertia, "plant.leg_inertia", LEG_INERTIA_MODELS)]
+    from .base import robot_key
+
+    return models_dir() / SDF_NAMES[check_choice(leg_inertia, robot_key("leg_inertia"), LEG_INERTIA_MODELS)]
 # Lever arm of the distance constraint that keeps an upper U joint's axes perpendicular [m].
 PERPENDICULARITY_ARM = 0.3
 

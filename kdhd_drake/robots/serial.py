@@ -30,7 +30,7 @@ from ..core.errors import ConfigError, WorkspaceError
 from ..core.fields import documented
 from ..core.task_space import TASK_SPACES, TaskSpace
 from ..systems.joint_sensors import JointSensors
-from .base import PlantConfig, Robot, RobotHandles, add_model_plant, set_joint_damping
+from .base import Robot, RobotHandles, add_model_plant, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
 
@@ -80,15 +80,15 @@ class PlantKinematics(RobotKinematics):
     kind = "serial"
 
     def __init__(self, plant, frame, task="schoenflies", gravity: bool = True, nullspace: Optional[NullSpaceConfig] = None):
-        self.task = task if isinstance(task, TaskSpace) else TaskSpace(check_choice(task, "serial.coordinates", TASK_SPACES))
+        self.task = task if isinstance(task, TaskSpace) else TaskSpace(check_choice(task, robot_key("coordinates"), TASK_SPACES))
         self.plant, self.frame = plant, frame
         self.num_q = plant.num_positions()
         if plant.num_velocities() != self.num_q or self.num_q < self.num_e:
-            raise ConfigError("serial.model", plant.num_positions(),
+            raise ConfigError(robot_key("model"), plant.num_positions(),
                               f"a robot with at least {self.num_e} joints for {self.task.name} (no floating or ball joints)")
         self.redundant = self.num_q > self.num_e
         ns = nullspace or NullSpaceConfig()
-        with _prefixed("serial.nullspace"):
+        with _prefixed(robot_key("nullspace")):
             self.nullspace_kind = check_choice(ns.kind, "kind", NULLSPACE_KINDS) if self.redundant else "none"
             self.K_n = _per_joint(ns.stiffness, self.num_q, "stiffness")
             self.D_n = _per_joint(ns.damping, self.num_q, "damping")
@@ -170,7 +170,7 @@ class PlantKinematics(RobotKinematics):
 
 
 class _prefixed:
-    """Re-raise a ConfigError with its key under ``prefix`` (``stiffness`` -> ``serial.nullspace.stiffness``)."""
+    """Re-raise a ConfigError with its key under ``prefix`` (``stiffness`` -> ``robot.nullspace.stiffness``)."""
 
     def __init__(self, prefix):
         self.prefix = prefix
@@ -185,8 +185,8 @@ class _prefixed:
 
 
 @dataclass
-class SerialRobotConfig:
-    """A serial robot from an SDFormat or URDF model (used when ``Scenario.robot`` is ``"serial"``)."""
+class Serial:
+    """A serial robot from an SDFormat or URDF model (``robot: !Serial {model: ..., ...}``)."""
 
     model: str = documented("scara.sdf", doc=(
         "The model file (SDFormat or URDF), as a path or a file name in the package's models/ folder (shipped: scara.sdf, panda.urdf)."))
@@ -204,11 +204,12 @@ class SerialHandles(RobotHandles):
     kinematics: PlantKinematics = None
 
 
-def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, plant_config,
+def add_serial_plant(builder: DiagramBuilder, serial_config: Serial, plant_config,
                      gravity: bool, prefix: str = "", friction=None, contact=None, task=None) -> SerialHandles:
     """Add a serial robot (plant + SceneGraph, Drake's ``plant_config`` applied) from
     ``serial_config.model``; finalized. Its kinematics evaluate this plant in a context of their own."""
-    plant, scene_graph, instance = add_model_plant(builder, plant_config, model_file(serial_config.model), gravity, prefix)
+    plant, scene_graph, instance = add_model_plant(builder, plant_config, model_file(serial_config.model, robot_key("model")), gravity,
+                                                   prefix)
     if friction is not None:
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         set_joint_damping(plant, [a.joint() for a in actuators], friction)
@@ -217,14 +218,14 @@ def add_serial_plant(builder: DiagramBuilder, serial_config: SerialRobotConfig, 
 
         names = sorted({plant.get_frame(FrameIndex(i)).name() for i in range(plant.num_frames())
                         if plant.get_frame(FrameIndex(i)).model_instance() == instance})
-        raise ConfigError("serial.end_effector_frame", serial_config.end_effector_frame,
+        raise ConfigError(robot_key("end_effector_frame"), serial_config.end_effector_frame,
                           f"a frame of {serial_config.model}: one of {names}")
     frame = plant.GetFrameByName(serial_config.end_effector_frame, instance)
     geometry = (register_contact_geometry(plant, frame.body(), frame.GetFixedPoseInBodyFrame(), *contact)
                 if contact else None)
     plant.Finalize()
     if plant.num_actuators() != plant.num_velocities():
-        raise ConfigError("serial.model", serial_config.model, "every joint actuated")
+        raise ConfigError(robot_key("model"), serial_config.model, "every joint actuated")
     kin = PlantKinematics(plant, frame, task or serial_config.coordinates, gravity=gravity, nullspace=serial_config.nullspace)
     return SerialHandles(plant, scene_graph, instance, geometry, frame, kin)
 
@@ -239,7 +240,7 @@ def joint_units(plant) -> list[tuple[str, str]]:
 
 
 class SerialRobot(Robot):
-    """A serial robot from an SDF or URDF model, in the task space ``serial.coordinates``: x = the
+    """A serial robot from an SDF or URDF model, in the task space ``robot.coordinates``: x = the
     end-effector frame's pose in W (its origin, and its yaw or its whole orientation);
     tau = J^T f + tau_g (eqs. 13, 14), and a null-space term for a redundant arm.
 
@@ -248,23 +249,30 @@ class SerialRobot(Robot):
     ``orientation_error``: how a full pose's orientation error is formed (:mod:`kdhd_drake.core.rotation`).
     """
 
-    def __init__(self, serial: Optional[SerialRobotConfig] = None, config: Optional[PlantConfig] = None,
-                 plant_config=None, orientation_error: str = "rotation_vector"):
-        self.serial = serial or SerialRobotConfig()
-        self.config = config or PlantConfig()
+    config_type = Serial
+
+    def __init__(self, serial: Optional[Serial] = None, gravity: bool = False, plant_config=None,
+                 orientation_error: str = "rotation_vector"):
+        self.serial = serial or Serial()
+        self.gravity = bool(gravity)
+        coordinates = check_choice(self.serial.coordinates, robot_key("coordinates"), TASK_SPACES)
         with _prefixed("controller"):
-            task = TaskSpace(check_choice(self.serial.coordinates, "serial.coordinates", TASK_SPACES), orientation_error)
+            task = TaskSpace(coordinates, orientation_error)
         self._task = task
         own = add_serial_plant(DiagramBuilder(), self.serial, plant_config or MultibodyPlantConfig(time_step=0.001),
-                               self.config.gravity, task=task)
+                               self.gravity, task=task)
         self.kinematics = own.kinematics
         self.joint_units = joint_units(own.plant)
         self._joints = [own.plant.get_joint_actuator(JointActuatorIndex(i)).joint()
                         for i in range(own.plant.num_actuators())]
         self.position_limits = (own.plant.GetPositionLowerLimits(), own.plant.GetPositionUpperLimits())
 
+    @classmethod
+    def from_config(cls, config, gravity, plant_config, orientation_error):
+        return cls(config, gravity, plant_config, orientation_error)
+
     def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
-        return add_serial_plant(builder, self.serial, plant_config, self.config.gravity, prefix, friction, contact,
+        return add_serial_plant(builder, self.serial, plant_config, self.gravity, prefix, friction, contact,
                                 task=self._task)
 
     def add_sensors(self, builder, handles, prefix=""):
@@ -279,7 +287,7 @@ class SerialRobot(Robot):
         kin = self.kinematics
         guess = self.serial.q_guess or [0.3] * kin.num_q
         if len(guess) != kin.num_q:
-            raise ConfigError("serial.q_guess", self.serial.q_guess, f"{kin.num_q} joint positions")
+            raise ConfigError(robot_key("q_guess"), self.serial.q_guess, f"{kin.num_q} joint positions")
         q = kin.inverse(np.asarray(x_start, dtype=float), guess)
         if kin.redundant and not self.serial.nullspace.posture:
             kin.q_nullspace = q.copy()

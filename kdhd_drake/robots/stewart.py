@@ -1,7 +1,7 @@
 """The Gough–Stewart platform (6-UPS) in a Drake diagram: its model written from code, the loop
 closures, the start state, the health checks.
 
-Model (SDFormat written by :func:`sdf_text` from a :class:`StewartConfig`; ``models/stewart.sdf``
+Model (SDFormat written by :func:`sdf_text` from a :class:`Stewart` design; ``models/stewart.sdf``
 is the reference design, checked against the generator): a base welded to the world; six legs,
 each a cylinder on a universal joint at A_i on the base and a rod in an actuated prismatic joint
 along the cylinder's axis, whose coordinate is the leg's length q_i (the rod's frame sits at its
@@ -22,11 +22,10 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ..core.checks import check_positive
 from ..core.errors import ConfigError, WorkspaceError
-from ..core.fields import documented
-from ..core.stewart_kinematics import StewartGeometry, StewartKinematics, check_pose, inverse_kinematics, leg_vectors
+from ..core.stewart_kinematics import StewartDesign, StewartGeometry, StewartKinematics, check_pose, geometry_of, leg_vectors
 from ..systems.health_observer import HealthObserver
 from ..systems.joint_sensors import JointSensors
-from .base import GRAVITY_W, PlantConfig, Robot, RobotHandles, set_joint_damping
+from .base import GRAVITY_W, Robot, RobotHandles, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import models_dir, sdf_visual
 
@@ -34,31 +33,18 @@ SDF_NAME = "stewart.sdf"
 
 
 @dataclass
-class StewartConfig:
-    """The platform's design (used when ``Scenario.robot`` is ``"stewart"``), SI units and degrees."""
-
-    base_radius: float = documented(0.20, unit="m", doc="The circle of the base joints, in pairs at +-pair_half_angle_deg about 0, 120 and 240 deg.")
-    platform_radius: float = documented(0.10, unit="m", doc="The circle of the platform joints, in pairs about 60, 180 and 300 deg.")
-    pair_half_angle_deg: float = documented(10.0, unit="deg", doc="Half the angle between the two joints of a pair.")
-    home_height: float = documented(0.30, unit="m", doc="The home pose's height above the base (level).")
-    m_platform: float = documented(3.0, unit="kg", doc="The platform's mass, a uniform disc.")
-    platform_disc_radius: float = documented(0.12, unit="m", doc="The platform disc's radius.")
-    platform_thickness: float = documented(0.01, unit="m", doc="The platform disc's thickness.")
-    m_cylinder: float = documented(0.8, unit="kg", doc="Each leg's cylinder mass (uniform, from its base joint).")
-    cylinder_length: float = documented(0.20, unit="m", doc="Each leg's cylinder length.")
-    m_rod: float = documented(0.4, unit="kg", doc="Each leg's rod mass (uniform, to its platform joint).")
-    rod_length: float = documented(0.20, unit="m", doc="Each leg's rod length.")
-    stroke_min: float = documented(0.25, unit="m", doc="The shortest leg length.")
-    stroke_max: float = documented(0.42, unit="m", doc="The longest leg length.")
-    cone_limit_deg: float = documented(50.0, unit="deg", doc="A leg's largest angle from the base normal (its universal joint's cone).")
+class Stewart(StewartDesign):
+    """The Gough–Stewart platform (``robot: !Stewart {...}``): its design, each field declared
+    once in :class:`~kdhd_drake.core.stewart_kinematics.StewartDesign`."""
 
     def geometry(self) -> StewartGeometry:
+        """The frozen geometry of this design, every length and mass checked > 0."""
         for f in dataclasses.fields(self):
             if f.name != "pair_half_angle_deg":
-                check_positive(getattr(self, f.name), f"stewart.{f.name}")
+                check_positive(getattr(self, f.name), robot_key(f.name))
         if not self.stroke_min < self.stroke_max:
-            raise ConfigError("stewart.stroke_max", self.stroke_max, f"a leg length above stroke_min = {self.stroke_min:g} m")
-        return StewartGeometry(**dataclasses.asdict(self))
+            raise ConfigError(robot_key("stroke_max"), self.stroke_max, f"a leg length above stroke_min = {self.stroke_min:g} m")
+        return geometry_of(self)
 
 
 def _inertial(m, com, ixx, iyy, izz):
@@ -190,16 +176,25 @@ class StewartRobot(Robot):
     """The Gough–Stewart platform (6-UPS), x = the platform's pose in W (task space ``pose``),
     tau = J_p^-T W + tau_g (:mod:`kdhd_drake.core.stewart_kinematics`)."""
 
-    def __init__(self, stewart: Optional[StewartConfig] = None, config: Optional[PlantConfig] = None,
-                 orientation_error: str = "rotation_vector"):
-        self.stewart = stewart or StewartConfig()
-        self.config = config or PlantConfig()
+    config_type = Stewart
+
+    def __init__(self, stewart: Optional[Stewart] = None, gravity: bool = False, orientation_error: str = "rotation_vector"):
+        self.stewart = stewart or Stewart()
+        self.gravity = bool(gravity)
         self.geometry = self.stewart.geometry()
-        self.kinematics = StewartKinematics(self.geometry, self.config.gravity, orientation_error)
+        self.kinematics = StewartKinematics(self.geometry, self.gravity, orientation_error)
         self._validation = None
 
+    @classmethod
+    def from_config(cls, config, gravity, plant_config, orientation_error):
+        from ..core.checks import check_choice
+        from ..core.rotation import ORIENTATION_ERRORS
+
+        check_choice(orientation_error, "controller.orientation_error", ORIENTATION_ERRORS)
+        return cls(config, gravity, orientation_error)
+
     def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
-        return add_stewart(builder, plant_config, self.geometry, self.config.gravity, prefix, friction, contact)
+        return add_stewart(builder, plant_config, self.geometry, self.gravity, prefix, friction, contact)
 
     def add_sensors(self, builder, handles, prefix=""):
         sensors = builder.AddNamedSystem(prefix + "sensors", JointSensors(handles.plant, handles.leg_joints))
@@ -268,7 +263,4 @@ class StewartRobot(Robot):
 
     def run_metrics(self, signals):
         return {"max_closure_error_m": float(np.max(signals["closure"]))}
-
-    def leg_lengths(self, pose) -> np.ndarray:
-        return inverse_kinematics(pose, self.geometry)
 

@@ -33,7 +33,7 @@ def case_a(comparison: Optional[str] = None, law: Optional[str] = None, t_ramp: 
     """Case study A: four-phase trapezoidal reference, isotropic stiffness k [N/m], no force."""
     s = with_changes(shipped_scenario("case_a"), _changes(
         controller__comparison=comparison, controller__law=law, trajectory__t_ramp=t_ramp,
-        controller__k_P=None if k is None else [k, k, k], trajectory__t_stop=t_stop, plant__leg_inertia=leg_inertia,
+        controller__k_P=None if k is None else [k, k, k], trajectory__t_stop=t_stop, robot__leg_inertia=leg_inertia,
         controller__n=n, controller__actuation_delay_samples=actuation_delay_samples,
         plant_config__time_step=time_step))
     c = s.controller
@@ -44,7 +44,7 @@ def case_a(comparison: Optional[str] = None, law: Optional[str] = None, t_ramp: 
 def case_b(law: Optional[str] = None, comparison: Optional[str] = None, gravity: Optional[bool] = None) -> Scenario:
     """Case study B: constant reference, k = (2e4, 2e4, 1e3) N/m in W, F = (100, 100, 100) N."""
     s = with_changes(shipped_scenario("case_b"), _changes(controller__law=law, controller__comparison=comparison,
-                                                           plant__gravity=gravity))
+                                                           gravity=gravity))
     s.name = f"case_b_{s.controller.law}"
     return s
 

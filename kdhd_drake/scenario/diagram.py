@@ -80,7 +80,7 @@ CONTACT_NEWTONS_PER_METER = 500.0
 
 
 def build_diagram(scenario, meshcat=None, contact_newtons_per_meter: float = CONTACT_NEWTONS_PER_METER,
-                  live_gains=None, live_wrench=None) -> DiagramHandles:
+                  live_gains: bool = False, live_wrench=None) -> DiagramHandles:
     """The diagram of ``scenario`` (a Scenario or a ResolvedScenario) with its loggers (see
     :func:`add_scenario` for the live inputs)."""
     builder = DiagramBuilder()
@@ -91,7 +91,7 @@ def build_diagram(scenario, meshcat=None, contact_newtons_per_meter: float = CON
 
 
 def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=None,
-                 contact_newtons_per_meter: float = CONTACT_NEWTONS_PER_METER, live_gains=None,
+                 contact_newtons_per_meter: float = CONTACT_NEWTONS_PER_METER, live_gains: bool = False,
                  live_wrench=None) -> DiagramHandles:
     """Add everything of ``scenario`` to ``builder`` (system names start with ``prefix``).
 
@@ -103,8 +103,8 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     config publishes contacts. Under CENIC a diagram may hold one continuous plant only (Drake
     refuses two), so two continuous scenarios cannot share a builder.
 
-    Live (the interactive mode, :mod:`kdhd_drake.app.interactive`): ``live_gains`` = (size, fn)
-    gives the controller a "gains" input port; with ``live_wrench`` (t -> (F_W, torque_W), sampled
+    Live (the interactive mode, :mod:`kdhd_drake.app.interactive`): ``live_gains`` gives the
+    controller a "gains" input port (ImpedanceGains, abstract-valued) that the caller sets; with ``live_wrench`` (t -> (F_W, torque_W), sampled
     every Ts) the wrench comes from it and the controller's x_desired input is left to the caller.
     """
     r = resolve(scenario)
@@ -159,7 +159,7 @@ def _add_robot(builder, r, prefix):
     return handles, q_port, q_dot_port
 
 
-def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=None, reference=True):
+def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, reference=True):
     """The ImpedanceController and its reference(s), wired to the sensors' ports: (controller,
     reference); with ``reference`` False its x_desired input is left for the caller to set."""
     s = r.scenario
@@ -235,9 +235,6 @@ class PlantSide:
     q_port: object
     q_dot_port: object
     loggers: dict
-
-    def sensors_context(self, root_context):
-        return self.q_port.get_system().GetMyContextFromRoot(root_context)
 
 
 def add_plant_side(builder, scenario) -> PlantSide:

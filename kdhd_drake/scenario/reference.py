@@ -95,7 +95,7 @@ def reference_twist(cfg, task, reference, end_time: float = 0.0, Ts: float = 0.0
     """The reference's twist in the task coordinates (for the measured-velocity derivative): the
     time derivative of the coordinates for a translation or Schoenflies motion (the yaw rate is
     w_z); for a full pose [w_W; v_W], w from the slerp (its angular velocity), sampled like the pose."""
-    if task.name != "pose":
+    if not task.full_pose:
         return reference.derivative(1)
     positions, slerp = _positions(cfg, 3), orientation_slerp(cfg)
     velocity = positions.derivative(1)

@@ -19,7 +19,7 @@ from ..core.impedance import ImpedanceGains, check_law, make_gains
 from ..robots.base import Robot
 from ..robots.contact_geometry import check_contact
 from .reference import reference_trajectory
-from .schema import ROBOTS, TRAJECTORY_KINDS, Scenario, check_finite, source_of
+from .schema import TRAJECTORY_KINDS, Scenario, check_finite, source_of
 
 
 @contextmanager
@@ -44,7 +44,7 @@ def controller_gains(controller, task=3, dc_gain=None) -> ImpedanceGains:
     """
     c = controller
     num_e = task if isinstance(task, int) else task.num_e
-    full_pose = not isinstance(task, int) and task.name == "pose"
+    full_pose = not isinstance(task, int) and task.full_pose
     with scenario_section("controller"):
         if c.R_WP:
             R_WP = np.asarray(c.R_WP, dtype=float)
@@ -62,7 +62,7 @@ def controller_gains(controller, task=3, dc_gain=None) -> ImpedanceGains:
         if not full_pose:
             for name in ("k_R", "R_WR", "inertia_R", "d_R", "hd_R"):
                 if getattr(c, name):
-                    raise ConfigError(name, getattr(c, name), "nothing: rotational gains are for a full pose (serial.coordinates: pose)")
+                    raise ConfigError(name, getattr(c, name), "nothing: rotational gains are for a full pose (robot: !Serial {coordinates: pose})")
             return make_gains(
                 check_law(c.law), c.k_P, R_WP, mass=c.mass_P or c.mass, comparison=c.comparison or None, zeta=c.zeta,
                 psi=c.psi, d_P=c.d_P or None, hd_P=c.hd_P or None, alpha=c.alpha, n=c.n, Ts=c.Ts, dc_gain=dc_gain)
@@ -227,25 +227,12 @@ def _check_friction(f, num_q: int) -> None:
 
 
 def make_robot(scenario: Scenario) -> Robot:
-    """The Robot of ``scenario.robot`` (its model loaded and checked)."""
-    if scenario.robot == "puu3":
-        from ..robots.puu3 import Puu3Robot
+    """The Robot of the scenario's ``robot`` variant, its model loaded and checked (dispatched by the
+    variant's type, :func:`~kdhd_drake.robots.variants.robot_class`)."""
+    from ..robots.variants import robot_class
 
-        return Puu3Robot(scenario.plant)
-    if scenario.robot == "serial":
-        from ..robots.serial import SerialRobot
-
-        return SerialRobot(scenario.serial, scenario.plant, scenario.plant_config, scenario.controller.orientation_error)
-    if scenario.robot == "stewart":
-        from ..robots.stewart import StewartRobot
-
-        with scenario_section("controller"):
-            from ..core.checks import check_choice
-            from ..core.rotation import ORIENTATION_ERRORS
-
-            check_choice(scenario.controller.orientation_error, "orientation_error", ORIENTATION_ERRORS)
-        return StewartRobot(scenario.stewart, scenario.plant, scenario.controller.orientation_error)
-    raise ConfigError("robot", scenario.robot, f"one of {ROBOTS}")
+    config = scenario.robot
+    return robot_class(config).from_config(config, scenario.gravity, scenario.plant_config, scenario.controller.orientation_error)
 
 
 def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenario:
@@ -273,8 +260,6 @@ def _resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenar
         return scenario
     check_finite(scenario)
     c, pc = scenario.controller, scenario.plant_config
-    if scenario.robot not in ROBOTS:
-        raise ConfigError("robot", scenario.robot, f"one of {ROBOTS}")
     if scenario.duration < 0:
         raise ConfigError("duration", scenario.duration, "a duration in seconds > 0 (or 0 for the trajectory's)")
     w, health = scenario.wrench, scenario.health

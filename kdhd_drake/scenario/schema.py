@@ -13,7 +13,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Union
 
 from pydrake.geometry import Rgba
 from pydrake.multibody.plant import MultibodyPlantConfig
@@ -22,11 +22,10 @@ from pydrake.visualization import VisualizationConfig
 
 from ..core.errors import ConfigError
 from ..core.fields import documented
-from ..robots.base import PlantConfig
 from ..robots.contact_geometry import EnvironmentObject, ToolConfig
-from ..robots.puu3 import default_plant_config
-from ..robots.serial import SerialRobotConfig
-from ..robots.stewart import StewartConfig
+from ..robots.puu3 import Puu3, default_plant_config
+from ..robots.variants import RobotVariant
+from .drivers import IiwaDriver, PandaDriver
 
 TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
 
@@ -48,7 +47,6 @@ def _rgba(values):
 for _cls in (MultibodyPlantConfig, SimulatorConfig, VisualizationConfig):
     copyreg.pickle(_cls, _reduce_drake_config)
 copyreg.pickle(Rgba, lambda c: (_rgba, (tuple(c.rgba),)))
-ROBOTS = ("puu3", "serial", "stewart")
 
 
 class ScenarioFileError(ConfigError):
@@ -57,7 +55,7 @@ class ScenarioFileError(ConfigError):
     def __init__(self, source: str, reason: str):
         super().__init__("scenario", source, "YAML keys and types of the Scenario schema")
         self.reason = reason
-        self.args = (f"scenario {source}: {reason} (see the Scenario dataclasses in kdhd_drake/scenario/schema.py)",)
+        self.args = (f"scenario {source}: {reason}",)
 
     def __str__(self):
         return self.args[0]
@@ -80,7 +78,7 @@ class ControllerConfig:
     """The impedance controller: law, gains (eqs. 8, 9, 11, 17, 21, 22) and fractional filter.
 
     With four external coordinates (x, y, z, yaw) ``k_P`` has four values and ``R_WP`` acts on the
-    translational block. A full pose (``serial.coordinates: pose``) has 6 x 6 gains, block-diagonal in
+    translational block. A full pose (``robot: !Serial {coordinates: pose}``) has 6 x 6 gains, block-diagonal in
     Drake's [w; v] order: the rotational block from ``k_R`` in R_WR, the translational from ``k_P`` in R_WP.
     """
 
@@ -232,13 +230,15 @@ class Scenario:
     is generated from these declarations)."""
 
     name: str = documented("scenario", doc="The scenario's name, in file names and plots.")
-    robot: str = documented("puu3", doc=(
-        "The robot: `puu3` (the paper's parallel robot), `serial` (an SDF or URDF model, see serial) or `stewart` (the Gough–Stewart "
-        "platform, its design in stewart)."))
-    serial: SerialRobotConfig = documented(factory=SerialRobotConfig, doc="The serial robot, when robot is `serial` (a section).")
-    stewart: StewartConfig = documented(factory=StewartConfig, doc="The Stewart platform's design, when robot is `stewart` (a section).")
-    plant: PlantConfig = documented(factory=PlantConfig, doc=(
-        "The robot's physics beyond Drake's plant config: gravity, the 3-PUU's leg inertia (a section)."))
+    robot: RobotVariant = documented(factory=Puu3, doc=(
+        "The robot, a variant chosen by its YAML tag: `!Puu3` (the paper's parallel robot, the default), `!Serial` (an SDF or "
+        "URDF model) or `!Stewart` (the Gough–Stewart platform); only the chosen robot's keys are written."))
+    driver: Optional[Union[IiwaDriver, PandaDriver]] = documented(None, doc=(
+        "The bus driver of `kdhd-drake robot` / `controller`, a variant: `!IiwaDriver` (lcmt_iiwa_*, any robot) or "
+        "`!PandaDriver` (lcmt_panda_*, as the Franka driver); null: the Panda's for the Panda model, the iiwa's otherwise. "
+        "The command line's --messages, --channel-prefix, --gravity-by, --command-timeout and --lockstep-wait override it."))
+    gravity: bool = documented(False, doc=(
+        "g = 9.81 m/s^2 along -z_W in the plant, compensated by the controller's tau_g (the paper's case studies run without it)."))
     plant_config: MultibodyPlantConfig = documented(factory=default_plant_config, doc=(
         "Drake's MultibodyPlantConfig: the plant's step (0 for a continuous plant under CENIC) and its discrete solver."))
     simulator_config: SimulatorConfig = documented(factory=SimulatorConfig, doc="Drake's SimulatorConfig: the integrator of a continuous plant.")
@@ -357,6 +357,7 @@ def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[S
 
     from .yaml_check import check_yaml
 
+    _refuse_the_old_form(text, source)
     check_yaml(text, Scenario, source)
     try:
         if defaults is None:
@@ -374,6 +375,27 @@ def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[S
         raise locate(err, text, source) from err
     scenario.__dict__["_source"] = (source, text)  # not a field: never dumped, hashed or compared
     return scenario
+
+
+def _refuse_the_old_form(text: str, source: str) -> None:
+    """An old-form scenario (``robot: serial`` and its sections) is one error that shows it in the new form."""
+    import yaml
+
+    from .migrate import is_old_form, load_plain, migrate_text
+
+    try:
+        data = load_plain(text)
+    except yaml.YAMLError:
+        return  # (check_yaml reports it with its line)
+    if is_old_form(data):
+        try:
+            new, notes = migrate_text(text)
+        except ValueError as err:
+            raise ScenarioFileError(source, f"an old-form scenario that cannot be migrated: {err}") from err
+        raise ScenarioFileError(source, "the robot is now a tagged variant and gravity a top-level key (robot: !Puu3, !Serial "
+                                "or !Stewart with that robot's keys in it; no serial:, stewart: or plant: sections). "
+                                "`kdhd-drake migrate FILE` rewrites the file; the same scenario in the new form"
+                                + (f" ({'; '.join(notes)})" if notes else "") + ":\n\n" + new)
 
 
 def source_of(scenario) -> Optional[tuple[str, str]]:

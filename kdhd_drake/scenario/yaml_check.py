@@ -61,7 +61,11 @@ def _type_name(tp) -> str:
 
 
 def _scalar(node):
-    return yaml.safe_load(yaml.serialize(node)) if isinstance(node, yaml.ScalarNode) else None
+    if not isinstance(node, yaml.ScalarNode):
+        return None
+    if isinstance(node.tag, str) and node.tag.startswith("!") and not node.tag.startswith("!!"):
+        return node.value  # a variant's tag on a scalar (reported by check_variant)
+    return yaml.safe_load(yaml.serialize(node))
 
 
 class _Checker:
@@ -83,7 +87,9 @@ class _Checker:
                 return  # null for an Optional
             if len(args) == 1:
                 return self.check(node, args[0], key)
-            return  # a union of several types: yaml_load_typed decides (by YAML tag)
+            if all(_fields_of(a) is not None and dataclasses.is_dataclass(a) for a in args):
+                return self.check_variant(node, args, key)
+            return  # a union of scalars: yaml_load_typed decides
         fields = _fields_of(tp)
         if fields is not None:
             return self.check_mapping(node, tp, fields, key)
@@ -137,7 +143,26 @@ class _Checker:
         except ValueError:
             return False
 
-    def check_mapping(self, node, tp, fields, key):
+    def check_variant(self, node, variants, key):
+        """A variant (a union of dataclasses, as Drake's): chosen by the node's YAML tag (``!Serial``),
+        the first without one; its keys checked as that variant's."""
+        tags = {f"!{v.__name__}": v for v in variants}
+        names = ", ".join(tags)
+        tag = node.tag if isinstance(node.tag, str) and node.tag.startswith("!") and not node.tag.startswith("!!") else None
+        if tag is None and not isinstance(node, yaml.MappingNode):
+            return self.fail(node, key, self.value(node), f"one of the variants {names}, written with its tag (e.g. {key}: "
+                                                          f"{next(iter(tags))} {{...}})")
+        if tag is not None and tag not in tags:
+            near = difflib.get_close_matches(tag, list(tags), n=1, cutoff=0.5)
+            return self.fail(node, key, tag, f"one of the variants {names}" + (f" (did you mean {near[0]}?)" if near else ""),
+                             f"{key}: unknown variant {tag}; expected one of {names}" + (f" (did you mean {near[0]}?)" if near else ""))
+        variant = tags[tag] if tag else variants[0]
+        if isinstance(node, yaml.ScalarNode) and node.value == "":
+            return self.fail(node, key, tag, f"{tag} {{}} for the variant's defaults, or {tag} {{key: value, ...}}",
+                             f"{key}: {tag} without a mapping; write {tag} {{}} for its defaults")
+        return self.check_mapping(node, variant, _fields_of(variant), key, f"!{variant.__name__}")
+
+    def check_mapping(self, node, tp, fields, key, variant=None):
         if not isinstance(node, yaml.MappingNode):
             return self.fail(node, key, self.value(node), f"a mapping of {tp.__name__}'s keys")
         for k_node, v_node in node.value:
@@ -146,7 +171,7 @@ class _Checker:
             if name not in fields:
                 near = difflib.get_close_matches(str(name), list(fields), n=1, cutoff=0.6)
                 hint = f"did you mean {(key + '.') if key else ''}{near[0]}? " if near else ""
-                section = f"{key} ({tp.__name__})" if key else f"the top level ({tp.__name__})"
+                section = (f"{key} ({variant})" if variant else f"{key} ({tp.__name__})") if key else f"the top level ({tp.__name__})"
                 expected = f"one of the keys of {section}: {', '.join(fields)}"
                 self.fail(k_node, path, name, expected, f"unknown key {path!r}; {hint}{expected}")
             self.check(v_node, fields[name], path)

@@ -79,15 +79,20 @@ class ImpedanceController(LeafSystem):
     def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, computation_delay: float = 0.0,
                  encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None,
                  start_error_tolerance: float | None = 0.05, max_orientation_error_rad: float | None = None,
-                 live_gains=None):
+                 live_gains: bool = False):
         super().__init__()
-        # Live gains (the interactive mode): an input port "gains" (a vector) read at each sample;
-        # when it changes, live_gains = (size, fn) turns it into the law's new ImpedanceGains.
-        self._live = live_gains
-        self.gain_changes = []  # (t, previous vector, new vector) of every change taken
+        # Live gains (the interactive mode): an abstract input port "gains" carrying ImpedanceGains,
+        # read at each sample; a new value takes effect at that sample. The controller then steps a
+        # law of its own (a copy), so the given law, and whoever shares it, keeps its gains.
+        self._live = bool(live_gains)
+        if self._live:
+            import copy
+
+            law = copy.copy(law)
+        self.gain_changes = []  # (t, previous ImpedanceGains, new ImpedanceGains) of every change taken
         self._start_tolerance = start_error_tolerance
         task = law.kinematics.task
-        self._orientation = (np.flatnonzero(task.rotational) if task.name == "pose" and max_orientation_error_rad
+        self._orientation = (np.flatnonzero(task.rotational) if task.full_pose and max_orientation_error_rad
                              else None)
         self._max_orientation = max_orientation_error_rad
         Ts = law.gains.Ts
@@ -116,8 +121,10 @@ class ImpedanceController(LeafSystem):
             self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
         if self._use_velocity:
             self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", ne)
-        if live_gains is not None:
-            self._gains_port = self.DeclareVectorInputPort("gains", live_gains[0])
+        if self._live:
+            from pydrake.common.value import AbstractValue
+
+            self._gains_port = self.DeclareAbstractInputPort("gains", AbstractValue.Make(law.gains))
             self._gains_used = None
         self.DeclarePeriodicUnrestrictedUpdateEvent(Ts, 0.0, self._sample)
         if self._ready is not None:
@@ -151,13 +158,12 @@ class ImpedanceController(LeafSystem):
                                      started)
             discrete_state.get_mutable_vector(self._filtered).SetFromVector(q)
         x_d = self._xd_port.Eval(context)
-        if self._live is not None:  # a change of the gains takes effect at this sample
-            v = np.array(self._gains_port.Eval(context), dtype=float)
-            if self._gains_used is None or not np.array_equal(v, self._gains_used):
+        if self._live:  # a new ImpedanceGains on the port takes effect at this sample
+            gains = self._gains_port.Eval(context)
+            if gains is not self._gains_used:
                 if self._gains_used is not None:
-                    self.gain_changes.append((context.get_time(), self._gains_used.copy(), v.copy()))
-                law.gains = self._live[1](v)
-                self._gains_used = v
+                    self.gain_changes.append((context.get_time(), self._gains_used, gains))
+                law.gains = self._gains_used = gains
         try:
             history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
         except WorkspaceError as err:

@@ -158,6 +158,10 @@ def test_the_generated_references_cover_every_scenario_key_and_cli_subcommand():
             tp = hints[f.name]
             inner = typing.get_args(tp)[0] if typing.get_origin(tp) is list and typing.get_args(tp) else tp
             yield prefix + f.name
+            if typing.get_origin(tp) is typing.Union:  # the robot's variants: each one's keys under it
+                for v in typing.get_args(tp):
+                    if dataclasses.is_dataclass(v):
+                        yield from keys(v, prefix + f.name + ".")
             if dataclasses.is_dataclass(inner):
                 yield from keys(inner, prefix + f.name + ("[i]." if typing.get_origin(tp) is list else "."))
 

@@ -37,7 +37,9 @@ def test_a_slider_changes_the_gain_at_the_next_sample_and_the_push_yields_f_over
     t_moved = s.t
     s.advance(1.5, poll=controls.poll)
     (t_taken, old, new), = s.handles.controller.gain_changes
-    assert t_taken == pytest.approx(t_moved) and new[0] == K_NEW and old[0] == 2e4  # at the next sample
+    # At the next sample, as ImpedanceGains on the port (case B's principal frame is W: K[0, 0] = k_x).
+    assert t_taken == pytest.approx(t_moved) and new.K[0, 0] == K_NEW and old.K[0, 0] == 2e4
+    assert s.r.law.gains.K[0, 0] == 2e4  # the scenario's own law keeps its gains
     assert any(c.key == "controller.k_P[0]" and c.value == K_NEW for c in s.changes)
     x_before = s.signals()["x"][-1, 0]
     controls.on_push()  # what the push button does
@@ -115,9 +117,9 @@ def test_in_a_real_browser_the_stiffness_slider_and_push_button_act(tmp_path):
     if "error" in result:
         raise result["error"]
     t_taken, old, new = s.handles.controller.gain_changes[0]
-    assert new[0] == pytest.approx(K_NEW, rel=1e-3) and old[0] == 2e4
+    assert new.K[0, 0] == pytest.approx(K_NEW, rel=1e-3) and old.K[0, 0] == 2e4
     k = int(round((result["pushed"].t + 0.19) / s.r.Ts))
-    assert s.signals()["x"][k, 0] - result["x_before"] == pytest.approx(PUSH_N / new[0], rel=0.05)
+    assert s.signals()["x"][k, 0] - result["x_before"] == pytest.approx(PUSH_N / new.K[0, 0], rel=0.05)
 
 
 def test_alpha_on_its_slider_restarts_the_controller_said_on_the_page_and_the_session_replays(tmp_path):

@@ -45,7 +45,7 @@ BAD = [
     ("plant_config: {time_step: -0.001}", ConfigError, "plant_config.time_step = -0.001"),
     # time_step 0 is a continuous plant, which needs CENIC (tests/scenario/test_convergence.py).
     ("plant_config: {time_step: 0.0}", ConfigError, "simulator_config.integration_scheme = 'runge_kutta3'"),
-    ("plant: {leg_inertia: hollow_tube}", ConfigError, "plant.leg_inertia = 'hollow_tube'"),
+    ("robot: !Puu3 {leg_inertia: hollow_tube}", ConfigError, "robot.leg_inertia = 'hollow_tube'"),
     ("trajectory: {kind: constant, start_W: [0.5, 0.0, -0.35]}", WorkspaceError, "t = 0 s"),
     ("trajectory: {kind: trapezoid, start_W: [0.0, 0.0, -0.35], displacement_W: [0.3, 0.0, 0.0], t_ramp: 1.0}",
      # By hand: leg 1 (u_1 at 240°) exceeds l cos 5° = 0.4981 m of reach for x > 0.2979 m, which the
@@ -93,7 +93,10 @@ FILE_MISTAKES = [
     ("trajectory:\n  start_W: 0.3\n", "line 2, column 12: trajectory.start_W = 0.3: expected a list of numbers"),
     ("plant_config:\n  time_stp: 0.001\n", "line 2, column 3: unknown key 'plant_config.time_stp'; did you mean plant_config.time_step?"),
     ("controller:\n  law: [KD]\n", "line 2, column 8: controller.law = 'a list': expected a string"),
-    ("plant:\n  gravity: maybe\n", "line 2, column 12: plant.gravity = 'maybe': expected true or false"),
+    ("gravity: maybe\n", "line 1, column 10: gravity = 'maybe': expected true or false"),
+    ("robot: !Puu3\n  model: panda.urdf\n", "line 2, column 3: unknown key 'robot.model'; one of the keys of robot (!Puu3): leg_inertia"),
+    ("robot: !Serial\n  leg_inertia: point_mass\n", "line 2, column 3: unknown key 'robot.leg_inertia'; one of the keys of robot (!Serial)"),
+    ("robot: !Scara {}\n", "line 1, column 8: robot: unknown variant !Scara; expected one of !Puu3, !Serial, !Stewart"),
 ]
 
 

@@ -102,7 +102,7 @@ def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds(kind)
     from pydrake.multibody.tree import JacobianWrtVariable
 
     # Classic: the same with N = I - J^T (J^+)^T, J^+ = J^T (J J^T)^-1 (the pseudo-inverse).
-    s = with_changes(load_scenario(SCENARIOS / "arm_nullspace.yaml"), {"serial.nullspace.kind": kind})
+    s = with_changes(load_scenario(SCENARIOS / "arm_nullspace.yaml"), {"robot.nullspace.kind": kind})
     r = resolve(s)
     kin = r.robot.kinematics
     q_n = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
@@ -172,8 +172,8 @@ def test_the_shipped_arm_scenarios_run_and_press_the_table_with_the_series_stiff
     ({"controller.R_WR": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}, ConfigError, "controller.R_WR"),
     ({"controller.orientation_error": "euler"}, ConfigError, "controller.orientation_error = 'euler'"),
     ({"controller.k_P": [1500.0, 1500.0]}, ConfigError, "controller.k_P"),
-    ({"serial.nullspace.kind": "magic"}, ConfigError, "serial.nullspace.kind = 'magic'"),
-    ({"serial.q_guess": [0.0, 0.0]}, ConfigError, "serial.q_guess"),
+    ({"robot.nullspace.kind": "magic"}, ConfigError, "robot.nullspace.kind = 'magic'"),
+    ({"robot.q_guess": [0.0, 0.0]}, ConfigError, "robot.q_guess"),
     ({"trajectory.start_rpy_deg": [0.0, 0.0]}, ConfigError, "trajectory.start_rpy_deg"),
     ({"trajectory.start_W": [1.5, 0.0, 0.5]}, WorkspaceError, "not reachable"),
 ])
@@ -270,10 +270,10 @@ def test_with_quaternion_errors_the_health_check_compares_the_angle_itself():
 def test_the_null_space_projectors_have_their_defining_properties(kind):
     # Away from singularities (no damping): N^2 = N; classic: J N = 0 (N = I - J^T (J^+)^T, with
     # J^+ = J^T (J J^T)^-1 by hand) and N symmetric; dynamic: J M^-1 N = 0 (no task acceleration).
-    r = resolve(_base(**{"serial.nullspace.kind": kind}))
+    r = resolve(_base(**{"robot.nullspace.kind": kind}))
     kin = r.robot.kinematics
     rng = np.random.default_rng(3)
-    for q in [np.array(r.scenario.serial.q_guess)] + [np.array(r.scenario.serial.q_guess) + rng.uniform(-0.3, 0.3, 7) for _ in range(3)]:
+    for q in [np.array(r.scenario.robot.q_guess)] + [np.array(r.scenario.robot.q_guess) + rng.uniform(-0.3, 0.3, 7) for _ in range(3)]:
         J = kin.spatial_jacobian(q)
         N = kin.nullspace_projector(q, J)
         np.testing.assert_allclose(N @ N, N, atol=1e-9)

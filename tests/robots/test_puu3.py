@@ -10,8 +10,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as G
 from kdhd_drake.core.puu3_kinematics import gravity_effort, inverse_kinematics
-from kdhd_drake.robots.base import PlantConfig
-from kdhd_drake.robots.puu3 import add_3puu, add_closure_observer, set_platform_position
+from kdhd_drake.robots.puu3 import Puu3, add_3puu, add_closure_observer, set_platform_position
 from kdhd_drake.robots.puu3_model import SDF_NAMES, sdf_path, sdf_text
 
 POSES = [np.array(p) for p in ([0.0, 0.0, -0.35], [0.1, 0.1, -0.25], [-0.12, 0.05, -0.5], [0.05, -0.15, -0.3])]
@@ -22,9 +21,9 @@ def test_model_file_is_what_the_generator_writes(leg):
     assert sdf_path(leg).read_text() == sdf_text(leg_inertia=leg), "run `kdhd-drake write-model`"
 
 
-def _robot(config=PlantConfig(), source=None):
+def _robot(config=Puu3(), gravity=False, source=None):
     builder = DiagramBuilder()
-    robot = add_3puu(builder, None, config)
+    robot = add_3puu(builder, None, config, gravity)
     src = builder.AddSystem(source if source is not None else ConstantVectorSource(np.zeros(3)))
     builder.Connect(src.get_output_port(), robot.actuation_input_port)
     obs = add_closure_observer(builder, robot)
@@ -95,14 +94,14 @@ def test_closure_fidelity_under_open_loop_excitation():
 @pytest.mark.parametrize("x0", POSES)
 def test_gravity_compensation_holds_the_robot_still(x0):
     src = ConstantVectorSource(gravity_effort(x0))
-    robot, obs, diagram = _robot(PlantConfig(gravity=True), source=src)
+    robot, obs, diagram = _robot(gravity=True, source=src)
     sim = Simulator(diagram)
     set_platform_position(robot, robot.plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), x0)
     sim.AdvanceTo(1.0)
     out = obs.get_output_port(0).Eval(obs.GetMyContextFromRoot(sim.get_context()))
     assert np.linalg.norm(out[:3] - x0) <= 1e-6
     # Without compensation it falls: the check above is not vacuous.
-    robot, obs, diagram = _robot(PlantConfig(gravity=True))
+    robot, obs, diagram = _robot(gravity=True)
     sim = Simulator(diagram)
     set_platform_position(robot, robot.plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), x0)
     sim.AdvanceTo(0.1)
@@ -128,7 +127,7 @@ def _closed_form_kinetic_energy(x, v, leg):
 
 @pytest.mark.parametrize("leg", ["thin_rod", "point_mass"])
 def test_kinetic_energy_matches_closed_form(leg):
-    robot, _, diagram = _robot(PlantConfig(leg_inertia=leg))
+    robot, _, diagram = _robot(Puu3(leg_inertia=leg))
     ctx = robot.plant.CreateDefaultContext()
     rng = np.random.default_rng(7)
     for x in POSES:

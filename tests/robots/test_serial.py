@@ -11,8 +11,7 @@ from conftest import ROOT, SCENARIOS
 from kdhd_drake.core.errors import ConfigError, WorkspaceError
 from kdhd_drake.core.fractional import gl_weight_sum
 from kdhd_drake.core.task_space import wrap_angle
-from kdhd_drake.robots.base import PlantConfig
-from kdhd_drake.robots.serial import SerialRobot, SerialRobotConfig
+from kdhd_drake.robots.serial import Serial, SerialRobot
 from kdhd_drake.scenario.run import simulate
 from kdhd_drake.scenario.schema import load_scenario
 
@@ -64,7 +63,7 @@ def test_scara_gravity_compensation_holds_still():
 
 
 def _robot():
-    return SerialRobot(SerialRobotConfig(), PlantConfig(gravity=True))
+    return SerialRobot(Serial(), gravity=True)
 
 
 def test_plant_jacobian_matches_finite_differences_of_forward_kinematics():
@@ -111,8 +110,8 @@ def test_scara_scenario_errors_name_the_key():
     bad_k = dataclasses.replace(s, controller=dataclasses.replace(s.controller, k_P=[1e3, 1e3, 1e3]))
     with pytest.raises(ConfigError, match="controller.k_P"):
         simulate(bad_k)
-    bad_frame = dataclasses.replace(s, serial=dataclasses.replace(s.serial, end_effector_frame="hand"))
-    with pytest.raises(ConfigError, match=r"serial.end_effector_frame = 'hand'.*one of \[.*'tool_frame'"):
+    bad_frame = dataclasses.replace(s, robot=dataclasses.replace(s.robot, end_effector_frame="hand"))
+    with pytest.raises(ConfigError, match=r"robot.end_effector_frame = 'hand'.*one of \[.*'tool_frame'"):
         simulate(bad_frame)
 
 

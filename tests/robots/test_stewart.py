@@ -105,7 +105,7 @@ def test_a_force_translates_and_a_torque_turns_by_the_static_stiffness(law):
 
 
 def test_gravity_on_and_compensated_the_platform_holds_its_pose():
-    sig = simulate(_base(**{"plant.gravity": True}))
+    sig = simulate(_base(**{"gravity": True}))
     R = Rotation.from_quat(np.roll(sig["xp"][-1, :4], -1))
     assert np.max(np.abs(sig["xp"][:, 4:] - sig["xd"][:, 4:])) < 1e-5
     assert np.linalg.norm(R.as_rotvec()) < 1e-5
@@ -117,7 +117,7 @@ def test_a_reference_outside_the_workspace_is_refused_before_the_run_naming_wher
     # The legs lean 25 deg at home; 0.12 m sideways leans some past a 30 deg cone (within their stroke).
     with pytest.raises(WorkspaceError, match="beyond its joint's cone of 30 deg"):
         resolve(with_changes(load_scenario(SCENARIOS / "stewart_case_a.yaml"),
-                             {"trajectory.displacement_W": [0.12, 0.0, 0.0], "stewart.cone_limit_deg": 30.0}))
+                             {"trajectory.displacement_W": [0.12, 0.0, 0.0], "robot.cone_limit_deg": 30.0}))
 
 
 def test_a_leg_pushed_out_of_its_stroke_stops_the_run():

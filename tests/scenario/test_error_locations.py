@@ -57,18 +57,18 @@ def test_a_two_element_force_and_a_negative_gain_of_the_3puu_give_file_line_and_
 
 
 def test_a_bad_default_the_file_does_not_set_says_so():
-    text = "robot: puu3\ncontroller:\n  law: KD\n  Ts: 0.005\nplant_config:\n  time_step: 0.003\n"
+    text = "robot: !Puu3 {}\ncontroller:\n  law: KD\n  Ts: 0.005\nplant_config:\n  time_step: 0.003\n"
     err, msg = _resolve_error(text)
     assert err.parameter == "plant_config.time_step" and "line 6" in msg
     # A scenario whose mistake is in a key the file leaves at its default is said to be so.
-    text = "robot: serial\nserial:\n  model: scara.sdf\ncontroller:\n  k_P: [1.0e3, 1.0e3, 1.0e3]\n"
+    text = "robot: !Serial\n  model: scara.sdf\ncontroller:\n  k_P: [1.0e3, 1.0e3, 1.0e3]\n"
     err, msg = _resolve_error(text)
-    assert err.parameter == "controller.k_P" and "line 5" in msg
+    assert err.parameter == "controller.k_P" and "line 4" in msg
 
 
 def test_a_missing_model_says_not_found_what_is_accepted_and_what_ships():
     text = (SCENARIOS / "arm_pose_step.yaml").read_text().replace("model: panda.urdf", "model: panda_arm_v2.urdf")
     err, msg = _resolve_error(text)
-    assert err.parameter == "serial.model" and "not found" in msg
+    assert err.parameter == "robot.model" and "not found" in msg
     assert "URDF" in msg and "SDF" in msg and "panda.urdf" in msg and "scara.sdf" in msg
     assert f"line {_line_of(text, 'model: panda_arm_v2')}," in msg

@@ -35,13 +35,13 @@ def test_shipped_yaml_holds_the_papers_values(name):
     if tr.kind == "trapezoid":
         assert (tr.displacement_W, tr.t_ramp, tr.t_stop) == (p["displacement_W"], p["t_ramp"], p["t_stop"])
         assert s.end_time == 2 * (0.5 + 3.0)
-    assert s.plant.gravity is False  # Section 5.1: gravity is compensated, so it is left out
+    assert s.gravity is False  # Section 5.1: gravity is compensated, so it is left out
     assert s.wrench.t_start == 0.0 and s.plant_config.time_step == 0.001
 
 
 def test_case_variants_change_only_what_they_say():
     a = cases.case_a("III", "KD", 1.0, 1e4, leg_inertia="point_mass")
-    assert (a.controller.comparison, a.controller.law, a.trajectory.t_ramp, a.controller.k_P, a.plant.leg_inertia) == \
+    assert (a.controller.comparison, a.controller.law, a.trajectory.t_ramp, a.controller.k_P, a.robot.leg_inertia) == \
         ("III", "KD", 1.0, [1e4] * 3, "point_mass")
     base = load_scenario(SCENARIOS / "case_a.yaml")
     assert a.trajectory.start_W == base.trajectory.start_W and a.controller.Ts == base.controller.Ts

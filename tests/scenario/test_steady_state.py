@@ -21,8 +21,7 @@ from kdhd_drake.scenario.schema import load_scenario
 def _with(scenario, law, force=None, gravity=False):
     c = dataclasses.replace(scenario.controller, law=law)
     w = dataclasses.replace(scenario.wrench, force_W=force or scenario.wrench.force_W)
-    p = dataclasses.replace(scenario.plant, gravity=gravity)
-    return dataclasses.replace(scenario, controller=c, wrench=w, plant=p)
+    return dataclasses.replace(scenario, controller=c, wrench=w, gravity=gravity)
 
 
 @pytest.mark.parametrize("law", ["KD", "KDHD", "KDHDc"])

@@ -1,0 +1,153 @@
+"""``kdhd-drake controller``: the scenario's controller on the bus, answering each status with a command."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .messages import bus_setup
+from .robot import with_gravity
+from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, status_channel
+
+
+def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controller"):
+    """The controller side with Drake's LCM systems for ``msgs``: LcmSubscriberSystem -> status
+    receiver -> ImpedanceController (with its reference) -> command sender -> LcmPublisherSystem
+    (the command, published when told, on ``internal_lcm``: the program stamps and forwards it).
+    With ``gravity_by="robot"`` the command leaves tau_g(q) out (the arm adds it, as FCI does)."""
+    from pydrake.systems.framework import DiagramBuilder, TriggerType
+    from pydrake.systems.lcm import LcmPublisherSystem, LcmSubscriberSystem
+
+    from ...scenario.diagram import add_controller_side
+
+    builder = DiagramBuilder()
+    nq = r.law.kinematics.num_q
+    subscriber = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
+        channel=status_channel(prefix), lcm_type=msgs.status_type, lcm=lcm, use_cpp_serializer=True))
+    receiver, q_port, q_dot_port = msgs.add_controller_io(builder, nq, subscriber)
+    side = add_controller_side(builder, r, q_port, q_dot_port)
+    torque = side.controller.GetOutputPort("actuation")
+    if gravity_by == "robot":
+        torque = with_gravity(builder, r, q_port, torque, -1.0)
+    publisher = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
+        channel=command_channel(prefix), lcm_type=msgs.command_type, lcm=internal_lcm, publish_triggers={TriggerType.kForced},
+        use_cpp_serializer=True))
+    msgs.add_command_sender(builder, nq, receiver, torque, publisher)
+    side.diagram = builder.Build()
+    return side, receiver, publisher, (q_port, q_dot_port)
+
+
+def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
+                   status_timeout_s: float = 60.0, progress: bool = True, until_s: float | None = None,
+                   messages: str | None = None, gravity_by: str | None = None):
+    """``kdhd-drake controller``: the controller diagram on the bus, answering every status with a
+    command; returns its logged signals (a dict of arrays by signal name) and its log summary.
+    ``until_s``: stop (as a crash would) after answering the status of that time; the driver, and
+    ``messages``, ``prefix`` and ``gravity_by`` over it: as :func:`~.robot.run_robot`'s (the two
+    sides must agree)."""
+    from pydrake.lcm import DrakeLcm
+    from pydrake.systems.analysis import Simulator
+
+    r, msgs, driver = bus_setup(scenario, messages, channel_prefix=prefix, gravity_by=gravity_by)
+    prefix, gravity_by = driver.channel_prefix, driver.gravity_by
+    bus = lcm_bus(lcm_url)
+    internal = DrakeLcm("memq://")
+    side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, bus, internal, prefix, msgs, gravity_by)
+    Ts, n = r.Ts, r.n_samples
+    sim = Simulator(side.diagram)
+    ctx = sim.get_mutable_context()
+    times, newest, last_command = [], {}, []
+
+    def on_status(data):
+        msg = msgs.status_type.decode(data)
+        q, q_dot = msgs.measured(msg)
+        times.append(msg.utime)
+        newest.update(utime=msgs.sample_utime(msg), q=q, q_dot=q_dot)
+
+    def on_command(data):
+        last_command[:] = [data]
+
+    bus.Subscribe(status_channel(prefix), on_status)
+    internal.Subscribe(command_channel(prefix), on_command)
+
+    def publish(again=False):
+        """The command for the newest sample (computed once; sent again on a repeated status)."""
+        if not again:
+            publisher.ForcedPublish(publisher.GetMyContextFromRoot(ctx))
+            internal.HandleSubscriptions(0)
+        if last_command:
+            bus.Publish(command_channel(prefix), msgs.stamp_command(last_command[0], lockstep))
+
+    log = BridgeLog()
+    initialized, k_done = False, -1
+    eps = 1e-6 * Ts
+    t_wall0 = last = time.perf_counter()
+    while k_done < n - 1 and not (until_s is not None and k_done * Ts >= until_s - 1e-9):
+        bus.HandleSubscriptions(10)
+        if not times:
+            if time.perf_counter() - last > status_timeout_s:
+                log.events.append((max(k_done, 0) * Ts, f"no status for {status_timeout_s:g} s: stopped"))
+                break
+            continue
+        last = time.perf_counter()
+        k = int(round(newest["utime"] * 1e-6 / Ts))  # the newest status (the subscriber holds the newest too)
+        times.clear()
+        if k == k_done:  # a repeated status: its command was lost, send it again
+            publish(again=True)
+            continue
+        if k < k_done:
+            continue
+        if not initialized:  # a first status, maybe mid-run: start there, the history as at a first sample
+            ctx.SetTime(k * Ts - 2 * eps)
+            sim.Initialize()
+            initialized = True
+            if k > 0:
+                log.events.append((k * Ts, "started mid-run: the history starts from this sample"))
+        # The subscriber takes the newest status in (an update at the next step), then the
+        # controller samples at t_k.
+        for attempt in range(1, 50):
+            sim.AdvanceTo(k * Ts - eps / attempt)
+            rctx = receiver.GetMyContextFromRoot(ctx)
+            if (np.array_equal(q_port.Eval(rctx), newest["q"]) and np.array_equal(q_dot_port.Eval(rctx), newest["q_dot"])
+                    and msgs.receiver_utime(receiver, rctx) in (None, newest["utime"])):
+                break
+            bus.HandleSubscriptions(1)
+        sim.AdvanceTo(k * Ts + eps)
+        publish()
+        k_done = k
+        log.samples += 1
+        if progress and k % 200 == 0:
+            print(f"controller: t = {k * Ts:.3f} s", flush=True)
+    # The last command may be lost like any other: answer the robot's repeats of the last status
+    # until it has gone quiet for a while.
+    quiet_until = time.perf_counter() + 0.3
+    while k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
+        times.clear()
+        bus.HandleSubscriptions(10)
+        if times and int(round(newest["utime"] * 1e-6 / Ts)) == k_done:
+            publish(again=True)
+            quiet_until = time.perf_counter() + 0.3
+    sim.AdvanceTo(max(k_done, 0) * Ts + Ts + eps)  # so that the last sample is logged (a logger sees sample k at t_(k+1))
+    log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
+    signals = side.signals(ctx)
+    summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
+                   gravity_by=gravity_by)
+    if out is not None:
+        _write_controller_outputs(out, r, signals, summary)
+    return signals, summary
+
+
+def _write_controller_outputs(out, r, signals, summary):
+    from ..outputs import ensure_writable_dir, write_json, write_signals_csv
+
+    out = ensure_writable_dir(out)
+    write_signals_csv(out / "signals.csv", r, signals)
+    from ...core.metrics import integral_absolute_error, max_abs, total_effort
+
+    peaks, units = max_abs(signals["tau"]), [u for _, u in r.robot.signal_spec()["tau"]]
+    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law, "tau_max": peaks.tolist(), "tau_unit": units,
+               "E_tot_N2s": total_effort(signals["t"], signals["tau"]),
+               "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bridge": summary}
+    write_json(out / "metrics.json", metrics)
+

@@ -1,0 +1,252 @@
+"""``kdhd-drake robot``: the scenario's plant as hardware on the bus (its status published, the
+commands checked, counted and applied; the watchdog; lock-step or the wall clock)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .messages import bus_setup
+from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, status_channel, utime_of, wall_utime
+
+
+def _robot_diagram(r, internal_lcm, prefix, msgs, gravity_by="controller"):
+    """The plant side of a scenario with Drake's LCM systems for ``msgs``: sensors -> status sender ->
+    LcmPublisherSystem (the status, published when told), and LcmSubscriberSystem (on an internal
+    bus fed with the commands that passed the checks) -> command receiver (torque) -> the plant's
+    actuation; with ``gravity_by="robot"`` the robot adds tau_g(q), as Franka's FCI does."""
+    from pydrake.systems.framework import DiagramBuilder, TriggerType
+    from pydrake.systems.lcm import LcmPublisherSystem, LcmSubscriberSystem
+
+    from ...scenario.diagram import add_plant_side
+
+    builder = DiagramBuilder()
+    side = add_plant_side(builder, r)
+    nq = r.law.kinematics.num_q
+    status_pub = builder.AddNamedSystem("status_publisher", LcmPublisherSystem.Make(
+        channel=status_channel(prefix), lcm_type=msgs.status_type, lcm=internal_lcm, publish_triggers={TriggerType.kForced},
+        use_cpp_serializer=True))
+    subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
+        channel=command_channel(prefix), lcm_type=msgs.command_type, lcm=internal_lcm, use_cpp_serializer=True))
+    torque, torque_commanded = msgs.add_robot_io(builder, side, nq, status_pub, subscriber)
+    builder.Connect(torque, torque_commanded)
+    builder.Connect(with_gravity(builder, r, side.q_port, torque, +1.0) if gravity_by == "robot" else torque,
+                    side.actuation.get_input_port())
+    side.diagram = builder.Build()
+    return side, status_pub
+
+
+def with_gravity(builder, r, q_port, torque_port, sign):
+    """torque + sign tau_g(q) (tau_g from the scenario's kinematics, the one the controller uses)."""
+    from ...systems.gravity import GravityEffortAdder
+
+    add = builder.AddSystem(GravityEffortAdder(r.law.kinematics, sign))
+    builder.Connect(torque_port, add.GetInputPort("tau"))
+    builder.Connect(q_port, add.GetInputPort("q"))
+    return add.GetOutputPort("tau_out")
+
+
+
+def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
+              command_timeout_samples: int | None = None, safe_damping: float = 50.0, lockstep_wait_s: float | None = None,
+              start_timeout_s: float = 60.0, progress: bool = True, messages: str | None = None,
+              gravity_by: str | None = None) -> dict:
+    """``kdhd-drake robot``: the scenario's plant as hardware on the bus; returns the robot's log summary.
+    The driver is the scenario's (:func:`~.messages.bus_setup`); ``messages`` (``iiwa`` or ``panda``),
+    ``prefix``, ``command_timeout_samples``, ``lockstep_wait_s`` and ``gravity_by`` (``robot``: add
+    tau_g(q) to every command here, as Franka's FCI does) override it where given."""
+    import bisect
+
+    from pydrake.lcm import DrakeLcm
+    from pydrake.systems.analysis import Simulator
+
+    r, msgs, driver = bus_setup(scenario, messages, channel_prefix=prefix, gravity_by=gravity_by,
+                                command_timeout_samples=command_timeout_samples, lockstep_wait_s=lockstep_wait_s)
+    prefix, gravity_by = driver.channel_prefix, driver.gravity_by
+    command_timeout_samples, lockstep_wait_s = driver.command_timeout_samples, driver.lockstep_wait_s
+    internal = DrakeLcm("memq://")  # the diagram's own bus: only checked commands reach it
+    side, status_pub = _robot_diagram(r, internal, prefix, msgs, gravity_by)
+    plant = side.robot.plant
+    nq, Ts, n = r.law.kinematics.num_q, r.Ts, r.n_samples
+    sim = Simulator(side.diagram)
+    ctx = sim.get_mutable_context()
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    r.robot.set_start(side.robot, plant_ctx, r.reference.value(0.0).ravel())
+    actuated = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
+    normal_damping = [j.GetDamping(plant_ctx) for j in actuated]
+    bus = lcm_bus(lcm_url)
+    inbox, outbox = [], []
+    log = BridgeLog()
+    answered = {}  # utime -> when its first valid command arrived
+    known = {command_channel(prefix), status_channel(prefix)}
+
+    def on_other(channel, data):
+        if channel not in known and channel != "LCM_SELF_TEST":  # (DrakeLcm's own probe at start)
+            log.reject(f"unknown channel {channel}", t_now[0])
+
+    t_now = [0.0]
+    # DrakeLcm queues one message per subscription between two HandleSubscriptions and drops what
+    # comes while it is full: the commands get a subscription of their own, so that no other
+    # traffic (the robot's own status, looped back; other channels) can push one out.
+    bus.Subscribe(command_channel(prefix), lambda data: inbox.append((time.perf_counter(), data)))
+    bus.SubscribeAllChannels(on_other)
+    internal.Subscribe(status_channel(prefix), lambda data: outbox.append(data))
+    sent_at, sent_wall = {}, []  # t_k's utime -> when its status was first sent; (wall utime, t_k's utime)
+
+    def answers(cmd):
+        """The status (its t_k utime) a command answers: its utime, or for a command stamped with the
+        wall clock (``wall_clock_commands``, real time) the newest status sent before it."""
+        if lockstep or not msgs.wall_clock_commands:
+            return cmd.utime
+        i = bisect.bisect_right(sent_wall, (cmd.utime, float("inf"))) - 1
+        return sent_wall[i][1] if i >= 0 else None
+    safe, last_valid_k, newest, started = False, -1, -1, False
+
+    def checked_commands(expected_utime, newest_utime):
+        """The commands waiting in the inbox that pass the checks, (arrival, message, bytes) each;
+        the others counted by reason. ``expected_utime``: lock-step's; ``newest_utime``: real time's,
+        which the caller advances between commands."""
+        while inbox:
+            arrived, data = inbox.pop(0)
+            try:
+                cmd = msgs.command_type.decode(data)
+            except Exception:  # noqa: BLE001 - bytes that do not decode are a bad message
+                log.reject("undecodable", t)
+                continue
+            reason = msgs.validate(cmd, nq, expected_utime, newest_utime, None if lockstep else wall_utime())
+            if reason:
+                log.reject(reason, t)
+                continue
+            u = answers(cmd)
+            if started and u is not None:  # (the first answer waits for the controller to start: not a latency)
+                log.latency_s.append(arrived - sent_at.get(u, arrived))  # status sent -> its command here
+            if u is not None:
+                answered.setdefault(u, arrived)
+            newest_utime = max(cmd.utime, newest_utime if newest_utime is not None else cmd.utime)
+            yield arrived, cmd, data
+
+    def forward(cmd_bytes):
+        internal.Publish(command_channel(prefix), cmd_bytes)
+        internal.HandleSubscriptions(0)
+
+    t_wall0 = time.perf_counter()
+    # A discrete plant's state is constant between its steps: just before t_k it is already x(t_k).
+    # The robot stops there, publishes the status of t_k, and forwards the command that answers it
+    # to its subscriber, whose update (at the start of the next advance) precedes the plant's step
+    # at t_k: the effort of sample k acts on [t_k, t_(k+1)), as in one diagram.
+    before = min(1e-6 * Ts, 0.5 * (r.plant_step or Ts))
+    for k in range(n):
+        t = t_now[0] = k * Ts
+        if k:
+            sim.AdvanceTo(t - before)
+        msgs.set_status_time(side.diagram, ctx, t)
+        status_pub.ForcedPublish(status_pub.GetMyContextFromRoot(ctx))
+        internal.HandleSubscriptions(0)
+        utime = utime_of(t)
+        status = msgs.stamp_status(outbox[-1], utime, lockstep)
+        outbox.clear()
+        sent_at[utime] = time.perf_counter()
+        if msgs.wall_clock_commands and not lockstep:
+            sent_wall.append((msgs.status_type.decode(status).utime, utime))
+        bus.Publish(status_channel(prefix), status)
+        # The status is repeated while its command has not come: a controller may come (back) any
+        # time, and UDP may lose a status or a command (the controller answers a repeat again).
+        # Waiting: for the first command long; in lock-step for each command; in the safe state
+        # briefly (a restarted controller answers the repeated status).
+        wait = start_timeout_s if not started else (lockstep_wait_s if lockstep and not safe else (0.05 if safe else 0.0))
+        deadline = time.perf_counter() + wait
+        repeat_at = time.perf_counter() + 0.02
+        got = None
+        while True:
+            if time.perf_counter() > repeat_at:
+                bus.Publish(status_channel(prefix), status)
+                repeat_at += 0.02
+            for got in checked_commands(utime if lockstep else None, None if lockstep else newest):
+                pass
+            if got or time.perf_counter() >= deadline:
+                break
+            bus.HandleSubscriptions(1)  # (wakes as a message comes: the queue is emptied at once)
+        if got is not None:
+            arrived, cmd, data = got
+            started = True
+            newest, last_valid_k = cmd.utime, k
+            forward(data)
+            if safe:
+                safe = False
+                for j, c in zip(actuated, normal_damping):
+                    j.SetDamping(plant_ctx, c)
+                log.events.append((t, "a valid command: control resumed"))
+        elif started and lockstep:
+            log.missed_deadlines += 1
+            if log.missed_deadlines <= 5:
+                log.events.append((t, "no valid command for this sample: the last one held"))
+        if started and not safe and k - last_valid_k >= command_timeout_samples:
+            safe = True
+            forward(msgs.zero_command(nq, utime).encode())
+            for j in actuated:
+                j.SetDamping(plant_ctx, safe_damping)
+            log.events.append((t, f"watchdog: no valid command for {k - last_valid_k} samples (command_timeout = "
+                                  f"{command_timeout_samples} x Ts): zero effort and joint damping {safe_damping:g}"))
+        if k == 0:  # after the first command is forwarded: the subscriber's initialisation takes it in,
+            sim.Initialize()  # so that the plant's first step already applies it (as in one diagram)
+            t_wall0 = time.perf_counter()  # real time starts with control (not while waiting for a controller)
+        log.samples += 1
+        if not lockstep:  # real time: the plant steps on the wall clock, taking each new command at its next step
+            h = r.plant_step or Ts
+            steps = max(1, int(round(Ts / h)))
+            for j in range(1, steps + 1):
+                step_deadline = t_wall0 + t + j * h
+                if time.perf_counter() > step_deadline:
+                    log.overruns += 1
+                while time.perf_counter() < step_deadline:
+                    bus.HandleSubscriptions(0)
+                    for _, cmd, data in checked_commands(None, newest):
+                        newest, last_valid_k = cmd.utime, k
+                        if not safe:
+                            forward(data)
+                    time.sleep(0.0001)
+                if j < steps:
+                    sim.AdvanceTo(t + j * h - before)
+        if progress and k % 200 == 0:
+            print(f"robot: t = {t:.3f} s{' (safe)' if safe else ''}", flush=True)
+    sim.AdvanceTo(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
+    log.wall_s, log.sim_s = time.perf_counter() - t_wall0, n * Ts
+    if not lockstep:  # a deadline missed: the command for a status came later than one period after it, or never
+        first = min(answered, default=None)
+        log.missed_deadlines = sum(1 for u, sent in sent_at.items() if first is not None and u >= first
+                                   and answered.get(u, float("inf")) - sent > Ts)
+    summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
+                   gravity_by=gravity_by)
+    if out is not None:
+        _write_robot_log(out, side, ctx, summary, log.latency_s, Ts)
+    return summary
+
+
+def _write_robot_log(out, handles, ctx, summary, latencies_s=(), Ts=None):
+    """robot_log.json (the summary), robot_signals.csv (what the robot's loggers saw), and, from a
+    real-time run, latency.json (statistics and a histogram) and latency.png."""
+    from ..outputs import ensure_writable_dir, write_csv, write_json
+
+    out = ensure_writable_dir(out)
+    write_json(out / "robot_log.json", summary)
+    rows = []
+    for name, logger in handles.loggers.items():
+        log = logger.FindLog(ctx)
+        rows.append((name, log.sample_times(), log.data().T))
+    header, cols = ["t_s"], [rows[0][1][:, None]]
+    for name, _, data in rows:
+        header += [f"{name}_{j}" for j in range(data.shape[1])]
+        cols.append(data)
+    n = min(len(c) for c in cols)
+    write_csv(out / "robot_signals.csv", header, np.hstack([c[:n] for c in cols]).tolist())
+    lat = summary.get("latency_s")
+    if lat:
+        ms = np.asarray(latencies_s, dtype=float) * 1e3
+        counts, edges = np.histogram(ms, bins=40, range=(0.0, max(float(ms.max()), Ts * 1e3 if Ts else 0.0)))
+        write_json(out / "latency.json", {**lat, "histogram": {"edges_ms": edges.tolist(), "counts": counts.tolist()}})
+        from ..figures import latency_figure
+
+        latency_figure(out / "latency.png", edges, counts, lat, summary["missed_deadlines"], Ts)
+
+

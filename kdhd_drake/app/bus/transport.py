@@ -1,0 +1,79 @@
+"""The bus itself: an LCM URL that stays on this machine, what a program saw on it (its log), the
+channel names, and the clocks a message is stamped with."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...core.errors import ConfigError
+
+DEFAULT_LCM_URL = "udpm://239.241.129.92:20185?ttl=0"  # UDP multicast that stays on this machine (ttl = 0)
+
+
+def lcm_bus(url: str):
+    """A DrakeLcm on ``url``; multicast must keep ttl = 0 unless the user says otherwise."""
+    from pydrake.lcm import DrakeLcm
+
+    if not isinstance(url, str) or not url or "://" not in url:
+        raise ConfigError("--lcm", url, "an LCM URL, e.g. udpm://239.241.129.92:20185?ttl=0 or memq://")
+    return DrakeLcm(url)
+
+
+@dataclass
+class BridgeLog:
+    """What a side of the bus saw: events (time, what), rejected messages by reason, latencies."""
+
+    events: list = field(default_factory=list)
+    rejected: dict = field(default_factory=dict)
+    latency_s: list = field(default_factory=list)
+    missed_deadlines: int = 0
+    overruns: int = 0  # real time: periods the robot's own loop took longer than Ts
+    samples: int = 0
+    wall_s: float = 0.0
+    sim_s: float = 0.0
+
+    def reject(self, reason: str, t: float):
+        self.rejected[reason] = self.rejected.get(reason, 0) + 1
+        if self.rejected[reason] <= 5:
+            self.events.append((t, f"rejected a command: {reason}"))
+
+    def summary(self) -> dict:
+        lat = np.asarray(self.latency_s, dtype=float)
+        out = {"samples": self.samples, "missed_deadlines": self.missed_deadlines, "overruns": self.overruns,
+               "rejected": self.rejected,
+               "events": [{"t_s": t, "what": w} for t, w in self.events], "wall_s": self.wall_s, "sim_s": self.sim_s,
+               "real_time_factor": self.sim_s / self.wall_s if self.wall_s > 0 else None}
+        if lat.size:
+            out["latency_s"] = {"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99)), "max": float(lat.max()),
+                                "count": int(lat.size)}
+        return out
+
+
+def status_channel(prefix):
+    return f"{prefix}_STATUS"
+
+
+def command_channel(prefix):
+    return f"{prefix}_COMMAND"
+
+
+def utime_of(t: float) -> int:
+    return int(round(t * 1e6))
+
+
+def utime_check(utime, expected_utime, newest_utime):
+    if expected_utime is not None and utime != expected_utime:
+        return "stale utime" if utime < expected_utime else "a utime from the future"
+    if newest_utime is not None and utime <= newest_utime:
+        return "stale utime"
+    return None
+
+
+def wall_utime() -> int:
+    """The wall clock [us since the epoch], as the Panda driver stamps its status and checks commands."""
+    return time.time_ns() // 1000
+
+
