@@ -52,70 +52,82 @@ def test_a_slider_changes_the_gain_at_the_next_sample_and_the_push_yields_f_over
         np.testing.assert_array_equal(again.signals()[k], s.signals()[k])
 
 
-@pytest.mark.slow
-def test_in_a_real_browser_the_stiffness_slider_and_push_button_act(tmp_path):
+def _in_chromium(session, controls, meshcat, browse, *flags):
+    """Run ``browse(browser, result)`` in a headless Chromium (selenium, Debian's chromium-driver) on
+    the session's page while the session runs in real time here (Meshcat is used from this thread
+    only; the browser runs in another); return ``result``, or raise what the browser side raised."""
+    import shutil
+
     exe = chromium()
     try:
         from selenium import webdriver
         from selenium.webdriver.chrome.options import Options
         from selenium.webdriver.chrome.service import Service
-        from selenium.webdriver.common.by import By
     except ImportError as err:
         skip_or_fail(f"selenium is not installed ({err})")
-    import shutil
-
     driver_exe = shutil.which("chromedriver")
     if driver_exe is None:
         skip_or_fail("no chromedriver (Debian package chromium-driver)")
-    s, controls, meshcat = _session("case_b.yaml", tmp_path, push_N=PUSH_N)
-    url = meshcat.web_url()  # Meshcat is used from this thread only; the browser runs in another
-    result, done = {}, threading.Event()
-    find_row = """const rows = [...document.querySelectorAll('li.cr')];
-                  return rows.find(r => (r.querySelector('.property-name') || {}).textContent === arguments[0]) || null;"""
+    url, result, done = meshcat.web_url(), {}, threading.Event()
 
-    def browse():
+    def run():
         options = Options()
         options.binary_location = exe
-        for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-dev-shm-usage"):
+        for a in ("--headless=new", "--no-sandbox", "--no-first-run", "--disable-dev-shm-usage", *flags):
             options.add_argument(a)
         browser = webdriver.Chrome(service=Service(driver_exe), options=options)
         try:
             browser.get(url)
-            deadline = time.time() + 30
-            row = None
-            while row is None and time.time() < deadline:
-                time.sleep(0.2)
-                row = browser.execute_script(find_row, "controller.k_P[0]")
-            assert row is not None, "no slider for controller.k_P[0] on the page"
-            box = row.find_element(By.TAG_NAME, "input")  # the slider's number box: typed in, as a user would
-            browser.execute_script("arguments[0].value = arguments[1];"
-                                   "arguments[0].dispatchEvent(new Event('change', {bubbles: true}));", box, str(K_NEW))
-            deadline = time.time() + 20
-            while not s.handles.controller.gain_changes and time.time() < deadline:
-                time.sleep(0.05)
-            assert s.handles.controller.gain_changes, "the slider did not reach the controller"
-            time.sleep(2.5)  # settle at the new stiffness (real time)
-            result["x_before"], result["t_push"] = s.signals()["x"][-1, 0], s.t
-            browser.execute_script("arguments[0].click();", browser.execute_script(find_row, "push"))
-            deadline = time.time() + 10
-            while not any(c.key == "wrench_W" and c.t >= result["t_push"] for c in s.changes) and time.time() < deadline:
-                time.sleep(0.02)
-            result["pushed"] = next(c for c in s.changes if c.key == "wrench_W" and c.t >= result["t_push"])
-            while s.t < result["pushed"].t + 0.25 and time.time() < deadline + 10:
-                time.sleep(0.02)
+            browse(browser, result)
         except BaseException as err:  # noqa: BLE001 - reported by the main thread
             result["error"] = err
         finally:
             browser.quit()
             done.set()
 
-    worker = threading.Thread(target=browse, daemon=True)
+    worker = threading.Thread(target=run, daemon=True)
     worker.start()
-    while not done.is_set() and s.t < 60.0:
-        s.advance(0.05, realtime=True, poll=controls.poll)
+    while not done.is_set() and session.t < 60.0:
+        session.advance(0.05, realtime=True, poll=controls.poll)
     worker.join(timeout=10)
     if "error" in result:
         raise result["error"]
+    return result
+
+
+@pytest.mark.slow
+def test_in_a_real_browser_the_stiffness_slider_and_push_button_act(tmp_path):
+    from selenium.webdriver.common.by import By
+
+    s, controls, meshcat = _session("case_b.yaml", tmp_path, push_N=PUSH_N)
+    find_row = """const rows = [...document.querySelectorAll('li.cr')];
+                  return rows.find(r => (r.querySelector('.property-name') || {}).textContent === arguments[0]) || null;"""
+
+    def browse(browser, result):
+        deadline = time.time() + 30
+        row = None
+        while row is None and time.time() < deadline:
+            time.sleep(0.2)
+            row = browser.execute_script(find_row, "controller.k_P[0]")
+        assert row is not None, "no slider for controller.k_P[0] on the page"
+        box = row.find_element(By.TAG_NAME, "input")  # the slider's number box: typed in, as a user would
+        browser.execute_script("arguments[0].value = arguments[1];"
+                               "arguments[0].dispatchEvent(new Event('change', {bubbles: true}));", box, str(K_NEW))
+        deadline = time.time() + 20
+        while not s.handles.controller.gain_changes and time.time() < deadline:
+            time.sleep(0.05)
+        assert s.handles.controller.gain_changes, "the slider did not reach the controller"
+        time.sleep(2.5)  # settle at the new stiffness (real time)
+        result["x_before"], result["t_push"] = s.signals()["x"][-1, 0], s.t
+        browser.execute_script("arguments[0].click();", browser.execute_script(find_row, "push"))
+        deadline = time.time() + 10
+        while not any(c.key == "wrench_W" and c.t >= result["t_push"] for c in s.changes) and time.time() < deadline:
+            time.sleep(0.02)
+        result["pushed"] = next(c for c in s.changes if c.key == "wrench_W" and c.t >= result["t_push"])
+        while s.t < result["pushed"].t + 0.25 and time.time() < deadline + 10:
+            time.sleep(0.02)
+
+    result = _in_chromium(s, controls, meshcat, browse, "--disable-gpu")
     t_taken, old, new = s.handles.controller.gain_changes[0]
     assert new.K[0, 0] == pytest.approx(K_NEW, rel=1e-3) and old.K[0, 0] == 2e4
     k = int(round((result["pushed"].t + 0.19) / s.r.Ts))
@@ -283,59 +295,28 @@ def test_the_first_view_shows_the_robot_whole_labels_the_numbers_in_view_and_no_
     orange legs large in the picture), a push that shows (1 cm of static deflection: for case B's
     KDHDc, F = 0.01 m x k_x = 200 N), every control's label whole once the controls are opened, the
     numbers above the fold, and no Drake warning at start."""
-    exe = chromium()
-    try:
-        from selenium import webdriver
-        from selenium.webdriver.chrome.options import Options
-        from selenium.webdriver.chrome.service import Service
-    except ImportError as err:
-        skip_or_fail(f"selenium is not installed ({err})")
-    import shutil
-
     import matplotlib.image
 
-    driver_exe = shutil.which("chromedriver")
-    if driver_exe is None:
-        skip_or_fail("no chromedriver (Debian package chromium-driver)")
     s, controls, meshcat = _session("case_b.yaml", tmp_path)
     assert "warn" not in capfd.readouterr().err.lower()  # (Drake's mouse_interaction_stiffness warning was one)
     assert s.push_N == pytest.approx(0.01 * 2e4)
-    url, result, done = meshcat.web_url(), {}, threading.Event()  # (Meshcat is used from this thread only)
 
-    def browse():
-        options = Options()
-        options.binary_location = exe
-        for a in ("--headless=new", "--no-sandbox", "--no-first-run", "--disable-dev-shm-usage", "--window-size=1400,900",
-                  "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"):
-            options.add_argument(a)
-        browser = webdriver.Chrome(service=Service(driver_exe), options=options)
-        try:
-            browser.get(url)
-            deadline = time.time() + 30
-            while time.time() < deadline and not browser.execute_script(
-                    "return [...document.querySelectorAll('.property-name')].some(e => e.textContent === 'push force [N]')"):
-                time.sleep(0.2)
-            time.sleep(3.0)  # the scene drawn
-            browser.save_screenshot(str(tmp_path / "first.png"))
-            browser.execute_script("const b = document.querySelector('.dg.main .close-button'); b.click();")  # Open Controls
-            time.sleep(0.5)
-            result["labels"] = browser.execute_script(
-                "return [...document.querySelectorAll('.dg.main li.cr .property-name')].map(e => "
-                "[e.textContent, e.scrollWidth, e.clientWidth, e.getBoundingClientRect().bottom]);")
-            result["height"] = browser.execute_script("return window.innerHeight;")
-        except BaseException as err:  # noqa: BLE001 - reported by the main thread
-            result["error"] = err
-        finally:
-            browser.quit()
-            done.set()
+    def browse(browser, result):
+        deadline = time.time() + 30
+        while time.time() < deadline and not browser.execute_script(
+                "return [...document.querySelectorAll('.property-name')].some(e => e.textContent === 'push force [N]')"):
+            time.sleep(0.2)
+        time.sleep(3.0)  # the scene drawn
+        browser.save_screenshot(str(tmp_path / "first.png"))
+        browser.execute_script("const b = document.querySelector('.dg.main .close-button'); b.click();")  # Open Controls
+        time.sleep(0.5)
+        result["labels"] = browser.execute_script(
+            "return [...document.querySelectorAll('.dg.main li.cr .property-name')].map(e => "
+            "[e.textContent, e.scrollWidth, e.clientWidth, e.getBoundingClientRect().bottom]);")
+        result["height"] = browser.execute_script("return window.innerHeight;")
 
-    worker = threading.Thread(target=browse, daemon=True)
-    worker.start()
-    while not done.is_set() and s.t < 60.0:
-        s.advance(0.05, realtime=True, poll=controls.poll)
-    worker.join(timeout=10)
-    if "error" in result:
-        raise result["error"]
+    result = _in_chromium(s, controls, meshcat, browse, "--window-size=1400,900", "--use-gl=angle", "--use-angle=swiftshader",
+                          "--enable-unsafe-swiftshader")
     img = matplotlib.image.imread(tmp_path / "first.png")[..., :3]
     red = (img[..., 0] > 0.6) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)  # the platform
     orange = (img[..., 0] > 0.6) & (img[..., 1] > 0.35) & (img[..., 1] < 0.75) & (img[..., 2] < 0.3)  # the legs
