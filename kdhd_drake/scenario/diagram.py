@@ -108,12 +108,13 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     every Ts) the wrench comes from it and the controller's x_desired input is left to the caller.
     """
     r = resolve(scenario)
-    s, Ts = r.scenario, r.Ts
-    handles, q_port, q_dot_port = _add_robot(builder, r, prefix)
-    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference=live_wrench is None)
-    _connect_actuation(builder, r, handles, q_dot_port, ctrl.GetOutputPort("actuation"), prefix)
-    wrench, observer = _add_wrench_and_observer(builder, r, handles, prefix, live_wrench)
-    plant = handles.plant
+    s = r.scenario
+    # The plant half and the controller half, the same as the bus's two programs, wired once here.
+    plant_side = add_plant_side(builder, r, prefix, live_wrench, log_effort=False)
+    ctrl_side = add_controller_side(builder, r, plant_side.q_port, plant_side.q_dot_port, prefix, live_gains,
+                                    reference=live_wrench is None, log_q=False)
+    builder.Connect(ctrl_side.controller.GetOutputPort("actuation"), plant_side.actuation.get_input_port())
+    handles, plant = plant_side.robot, plant_side.robot.plant
     if meshcat is not None:
         import copy
 
@@ -138,17 +139,9 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
                 publish_period=s.visualization.publish_period, newtons_per_meter=contact_newtons_per_meter,
                 newton_meters_per_meter=contact_newtons_per_meter / 10, radius=0.004,
                 prefix=f"{prefix}contact_forces"))
-    contact = _add_contact_sensor(builder, r, handles, prefix)
-    loggers = {
-        "q": LogVectorOutput(q_port, builder, Ts),
-        "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
-        "diagnostics": LogVectorOutput(ctrl.GetOutputPort("diagnostics"), builder, Ts),  # xd, x, e, edot, efrac
-        "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, Ts),
-    }
-    if contact is not None:
-        loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
-    return DiagramHandles(None, r, handles, ctrl, observer, wrench, ref, loggers)
+    loggers = {**plant_side.loggers, **ctrl_side.loggers}
+    return DiagramHandles(None, r, handles, ctrl_side.controller, plant_side.observer, plant_side.wrench, ctrl_side.reference,
+                          loggers)
 
 
 def _add_robot(builder, r, prefix):
@@ -223,9 +216,9 @@ def _add_contact_sensor(builder, r, handles, prefix):
 
 @dataclass(eq=False)
 class PlantSide:
-    """The robot as hardware (for :mod:`kdhd_drake.app.bridge`): the plant, sensors, wrench,
-    observer and contact sensor of a scenario, its effort coming in through ``actuation`` (a
-    PassThrough whose input the caller fixes), and the plant-side loggers (q, wrench, state, the effort
+    """The robot as hardware (the plant half of a scenario's diagram; the bus's robot program): the
+    plant, sensors, wrench, health observer and contact sensor of a scenario, its effort coming in
+    through ``actuation`` (a PassThrough), and the plant-side loggers (q, wrench, state, the effort
     the plant is given, contact)."""
 
     diagram: object
@@ -235,25 +228,31 @@ class PlantSide:
     q_port: object
     q_dot_port: object
     loggers: dict
+    wrench: object = None
+    observer: object = None
 
 
-def add_plant_side(builder, scenario) -> PlantSide:
-    """Add the plant side of ``scenario`` to ``builder`` (``diagram`` None until built)."""
+def add_plant_side(builder, scenario, prefix: str = "", live_wrench=None, log_effort: bool = True) -> PlantSide:
+    """Add the plant half of ``scenario`` to ``builder`` (``diagram`` None until built); with
+    ``live_wrench`` (t -> (F_W, torque_W), sampled every Ts) the wrench comes from it; with
+    ``log_effort`` the effort the plant is given is logged (the robot program's; in one diagram the
+    controller's own logger has it)."""
     from pydrake.systems.primitives import PassThrough
 
     r = resolve(scenario)
-    handles, q_port, q_dot_port = _add_robot(builder, r, "")
-    actuation = builder.AddNamedSystem("actuation", PassThrough(r.law.kinematics.num_q))
-    _connect_actuation(builder, r, handles, q_dot_port, actuation.get_output_port(), "")
-    wrench, _ = _add_wrench_and_observer(builder, r, handles, "")
-    contact = _add_contact_sensor(builder, r, handles, "")
+    handles, q_port, q_dot_port = _add_robot(builder, r, prefix)
+    actuation = builder.AddNamedSystem(prefix + "actuation", PassThrough(r.law.kinematics.num_q))
+    _connect_actuation(builder, r, handles, q_dot_port, actuation.get_output_port(), prefix)
+    wrench, observer = _add_wrench_and_observer(builder, r, handles, prefix, live_wrench)
+    contact = _add_contact_sensor(builder, r, handles, prefix)
     Ts = r.Ts
     loggers = {"q": LogVectorOutput(q_port, builder, Ts), "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
-               "state": LogVectorOutput(handles.plant.get_state_output_port(), builder, Ts),
-               "effort": LogVectorOutput(actuation.get_output_port(), builder, Ts)}  # what the plant is given
+               "state": LogVectorOutput(handles.plant.get_state_output_port(), builder, Ts)}
+    if log_effort:
+        loggers["effort"] = LogVectorOutput(actuation.get_output_port(), builder, Ts)
     if contact is not None:
         loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
-    return PlantSide(None, r, handles, actuation, q_port, q_dot_port, loggers)
+    return PlantSide(None, r, handles, actuation, q_port, q_dot_port, loggers, wrench, observer)
 
 
 # The controller's "diagnostics" (DIAGNOSTICS, then JOINT_DIAGNOSTICS) by the names of a run's signals.
@@ -292,6 +291,7 @@ class ControllerSide:
     resolved: ResolvedScenario
     controller: ImpedanceController
     loggers: dict
+    reference: object = None
 
     def signals(self, root_context) -> dict:
         """The logged signals, aligned as :func:`~kdhd_drake.scenario.run.simulate` aligns them
@@ -300,12 +300,15 @@ class ControllerSide:
                                   self.resolved.law.kinematics)
 
 
-def add_controller_side(builder, scenario, q_port, q_dot_port) -> ControllerSide:
-    """Add the controller side of ``scenario`` to ``builder``, its measurements from ``q_port`` and ``q_dot_port``."""
+def add_controller_side(builder, scenario, q_port, q_dot_port, prefix: str = "", live_gains: bool = False,
+                        reference: bool = True, log_q: bool = True) -> ControllerSide:
+    """Add the controller half of ``scenario`` to ``builder``, its measurements from ``q_port`` and
+    ``q_dot_port``; with ``log_q`` its loggers log the q it measures too (the program's: the plant
+    half, which logs it, is in another). ``live_gains``, ``reference``: as :func:`_add_controller`'s."""
     r = resolve(scenario)
-    ctrl, _ = _add_controller(builder, r, "", q_port, q_dot_port)
+    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference)
     Ts = r.Ts
-    loggers = {"q": LogVectorOutput(q_port, builder, Ts),
-               "tau": LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
-               "diagnostics": LogVectorOutput(ctrl.GetOutputPort("diagnostics"), builder, Ts)}
-    return ControllerSide(None, r, ctrl, loggers)
+    loggers = {"q": LogVectorOutput(q_port, builder, Ts)} if log_q else {}
+    loggers.update(tau=LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
+                   diagnostics=LogVectorOutput(ctrl.GetOutputPort("diagnostics"), builder, Ts))
+    return ControllerSide(None, r, ctrl, loggers, ref)
