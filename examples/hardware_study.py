@@ -23,7 +23,7 @@ from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.schema import with_changes
 
 LAWS = ("KD", "KDHD")
-ENCODER = {"sensors.resolution_m": [1e-6], "sensors.noise_sigma_m": [0.5e-6], "sensors.seed": 1}
+ENCODER = {"sensors.resolution": [1e-6], "sensors.noise_sigma": [0.5e-6], "sensors.seed": 1}
 FORCE_LIMIT_N = 30.0  # Table 3, comparison I, t_ramp 0.5 s: KD peaks at 34.74 N, KDHD at 28.52 N
 DELAYS_S = (0.0, 0.001, 0.002, 0.003, 0.004)
 COLUMNS = ["tau1_max_N", "tau2_max_N", "tau3_max_N", "E_tot_N2s", "emax_x_mm", "emax_y_mm", "emax_z_mm",
@@ -37,11 +37,11 @@ def variants():
         base = cases.case_a("I", law, 0.5)
         out[("ideal", law)] = base
         out[("encoder 1 um, noise 0.5 um", law)] = with_changes(base, ENCODER)
-        out[(f"force limit {FORCE_LIMIT_N:g} N", law)] = with_changes(base, {"actuators.force_limit_N": [FORCE_LIMIT_N]})
+        out[(f"force limit {FORCE_LIMIT_N:g} N", law)] = with_changes(base, {"actuators.force_limit": [FORCE_LIMIT_N]})
         for d in DELAYS_S[1:]:
             out[(f"delay {d * 1e3:g} ms", law)] = with_changes(base, {"controller.computation_delay": d})
         out[("all: encoder, limit, 2 ms", law)] = with_changes(base, dict(ENCODER, **{
-            "actuators.force_limit_N": [FORCE_LIMIT_N], "controller.computation_delay": 0.002}))
+            "actuators.force_limit": [FORCE_LIMIT_N], "controller.computation_delay": 0.002}))
     for (v, law), s in out.items():
         s.name = f"hardware_{law}_{v.replace(' ', '_').replace(',', '').replace(':', '')}"
     return out

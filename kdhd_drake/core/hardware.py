@@ -114,11 +114,11 @@ class ActuatorLimits:
 
 def encoder_model(resolution, sigma, filter_time_constant, Ts, seed, num_q, max_samples) -> EncoderModel:
     """An EncoderModel from scenario values (per-joint lists or one value), checked."""
-    return EncoderModel(per_joint(resolution, num_q, "sensors.resolution_m", "m per count"),
-                        per_joint(sigma, num_q, "sensors.noise_sigma_m", "m"), float(filter_time_constant), Ts,
+    return EncoderModel(per_joint(resolution, num_q, "sensors.resolution", "m (rad for a revolute joint) per count"),
+                        per_joint(sigma, num_q, "sensors.noise_sigma", "m (rad for a revolute joint)"), float(filter_time_constant), Ts,
                         int(seed), max_samples)
 
 
 def actuator_limits(force_limit, slew_rate_limit, Ts, num_q) -> ActuatorLimits:
-    return ActuatorLimits(per_joint(force_limit, num_q, "actuators.force_limit_N", "N", positive=True),
-                          per_joint(slew_rate_limit, num_q, "actuators.slew_rate_limit_N_per_s", "N/s", positive=True), Ts)
+    return ActuatorLimits(per_joint(force_limit, num_q, "actuators.force_limit", "N (N m for a revolute joint)", positive=True),
+                          per_joint(slew_rate_limit, num_q, "actuators.slew_rate_limit", "N/s (N m/s for a revolute joint)", positive=True), Ts)

@@ -37,6 +37,9 @@ def load_plain(text: str):
 
 OLD_ROBOTS = {"puu3": "Puu3", "serial": "Serial", "stewart": "Stewart"}
 OLD_KEYS = ("serial", "stewart", "plant")
+# Keys named after one unit that also held another (rad, N m): named for what they are.
+RENAMED = {"sensors": {"resolution_m": "resolution", "noise_sigma_m": "noise_sigma"},
+           "actuators": {"force_limit_N": "force_limit", "slew_rate_limit_N_per_s": "slew_rate_limit"}}
 
 
 def is_old_form(data) -> bool:
@@ -65,6 +68,9 @@ def migrate_data(data: dict) -> tuple[str, dict, dict, list[str]]:
         data["gravity"] = plant.pop("gravity")
     if plant:
         notes.append(f"unknown plant keys dropped: {sorted(plant)}")
+    for section, names in RENAMED.items():
+        if isinstance(data.get(section), dict):
+            data[section] = {names.get(k, k): v for k, v in data[section].items()}
     return OLD_ROBOTS[name], robot, data, notes
 
 

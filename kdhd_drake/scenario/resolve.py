@@ -306,8 +306,8 @@ def _resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenar
     law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start, frac_filter)
     n_samples = int(round(T / gains.Ts)) + 1
     sn, ac, nq = scenario.sensors, scenario.actuators, robot.kinematics.num_q
-    encoder = encoder_model(sn.resolution_m, sn.noise_sigma_m, sn.filter_time_constant_s, gains.Ts, sn.seed, nq,
+    encoder = encoder_model(sn.resolution, sn.noise_sigma, sn.filter_time_constant_s, gains.Ts, sn.seed, nq,
                             n_samples + 3)
-    actuators = actuator_limits(ac.force_limit_N, ac.slew_rate_limit_N_per_s, gains.Ts, nq)
+    actuators = actuator_limits(ac.force_limit, ac.slew_rate_limit, gains.Ts, nq)
     return ResolvedScenario(scenario=scenario, robot=robot, gains=gains, law=law, reference=reference,
                             plant_step=h, end_time=T, n_samples=n_samples, encoder=encoder, actuators=actuators)

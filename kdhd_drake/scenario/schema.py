@@ -172,9 +172,9 @@ class WrenchConfig:
 class SensorsConfig:
     """What the controller sees of the joint positions (all off by default: the true q)."""
 
-    resolution_m: list[float] = documented(factory=list, unit="m", doc=(
+    resolution: list[float] = documented(factory=list, unit="m or rad", doc=(
         "Encoder resolution per actuated joint, one value for all or one per joint (rad per count for a revolute joint); empty: ideal."))
-    noise_sigma_m: list[float] = documented(factory=list, unit="m", doc=(
+    noise_sigma: list[float] = documented(factory=list, unit="m or rad", doc=(
         "Standard deviation of white noise on each measured joint position (rad for a revolute joint); empty: none."))
     seed: int = documented(0, doc="The seed of the noise's random numbers.")
     filter_time_constant_s: float = documented(0.0, unit="s", doc=(
@@ -185,10 +185,10 @@ class SensorsConfig:
 class ActuatorsConfig:
     """The motors' limits (none by default; a limit must be > 0)."""
 
-    force_limit_N: list[float] = documented(factory=list, unit="N", doc=(
+    force_limit: list[float] = documented(factory=list, unit="N or N m", doc=(
         "|tau_i| <= limit, one value for all or one per joint (N m for a revolute joint); empty: no limit. The logged tau is the applied "
         "effort, tau_cmd the commanded one."))
-    slew_rate_limit_N_per_s: list[float] = documented(factory=list, unit="N/s", doc=(
+    slew_rate_limit: list[float] = documented(factory=list, unit="N/s or N m/s", doc=(
         "The largest change of tau_i per second, one value for all or one per joint (N m/s for a revolute joint); empty: no limit."))
 
 

@@ -19,11 +19,11 @@ from kdhd_drake.scenario.run import simulate
 from kdhd_drake.scenario.schema import FrictionConfig, with_changes
 from kdhd_drake.systems.wrench_source import WrenchSource, step_wrench
 
-ENCODER = {"sensors.resolution_m": [1e-6], "sensors.noise_sigma_m": [0.5e-6], "sensors.seed": 7}
+ENCODER = {"sensors.resolution": [1e-6], "sensors.noise_sigma": [0.5e-6], "sensors.seed": 7}
 
 
 def test_measured_q_is_whole_counts_of_the_resolution():
-    s = with_changes(cases.case_a("I", "KDHD", 0.5), {"sensors.resolution_m": [1e-6, 2e-6, 5e-6], "duration": 1.0})
+    s = with_changes(cases.case_a("I", "KDHD", 0.5), {"sensors.resolution": [1e-6, 2e-6, 5e-6], "duration": 1.0})
     sig = simulate(s)
     counts = sig["q_used"] / np.array([1e-6, 2e-6, 5e-6])
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
@@ -33,8 +33,8 @@ def test_measured_q_is_whole_counts_of_the_resolution():
 
 def test_applied_effort_never_exceeds_the_force_and_slew_limits():
     limit, slew = 20.0, 2000.0  # N, N/s: below case A's KD peak of about 34 N
-    s = with_changes(cases.case_a("I", "KD", 0.5), {"actuators.force_limit_N": [limit],
-                                                     "actuators.slew_rate_limit_N_per_s": [slew], "duration": 2.0})
+    s = with_changes(cases.case_a("I", "KD", 0.5), {"actuators.force_limit": [limit],
+                                                     "actuators.slew_rate_limit": [slew], "duration": 2.0})
     sig = simulate(s)
     assert np.max(np.abs(sig["tau"])) <= limit * (1 + 1e-12)
     assert np.max(np.abs(np.diff(sig["tau"], axis=0))) <= slew * s.controller.Ts * (1 + 1e-9)
@@ -50,9 +50,9 @@ def test_same_seed_same_run_another_seed_another_run():
 
 def test_everything_off_explicitly_is_todays_run_bit_for_bit():
     base = with_changes(cases.case_a("I", "KDHD", 0.5), duration=1.0)
-    off = with_changes(base, {"controller.computation_delay": 0.0, "sensors.resolution_m": [0.0],
-                              "sensors.noise_sigma_m": [0.0], "sensors.filter_time_constant_s": 0.0,
-                              "actuators.force_limit_N": [], "actuators.slew_rate_limit_N_per_s": [],
+    off = with_changes(base, {"controller.computation_delay": 0.0, "sensors.resolution": [0.0],
+                              "sensors.noise_sigma": [0.0], "sensors.filter_time_constant_s": 0.0,
+                              "actuators.force_limit": [], "actuators.slew_rate_limit": [],
                               "friction.actuated_viscous": [0.0], "friction.passive_viscous": 0.0,
                               "friction.actuated_coulomb": [0.0]})
     assert signals_digest(simulate(base)) == signals_digest(simulate(off))
@@ -69,7 +69,7 @@ def test_effort_noise_at_rest_matches_the_closed_form_from_the_filter_weights(la
     # the robot's reaction to the noisy effort (~0.01 N) is negligible against the noise itself.
     sigma = 0.5e-6
     s = with_changes(cases.case_b(law), {"wrench.force_W": [0.0, 0.0, 0.0], "controller.k_P": [1e3, 1e3, 1e3],
-                                         "controller.comparison": "I", "sensors.noise_sigma_m": [sigma],
+                                         "controller.comparison": "I", "sensors.noise_sigma": [sigma],
                                          "sensors.seed": 3, "duration": 10.0})
     r = resolve(s)
     sig = simulate(r)
@@ -138,10 +138,10 @@ def test_computation_delay_shifts_the_first_action_by_exactly_the_delay():
 @pytest.mark.parametrize("changes, key", [
     ({"controller.computation_delay": 0.005}, "controller.computation_delay"),
     ({"controller.computation_delay": 0.0015}, "controller.computation_delay"),
-    ({"sensors.resolution_m": [1e-6, -1.0, 1e-6]}, "sensors.resolution_m"),
-    ({"sensors.noise_sigma_m": [1e-6, 1e-6]}, "sensors.noise_sigma_m"),
-    ({"actuators.force_limit_N": [-5.0]}, "actuators.force_limit_N"),
-    ({"actuators.slew_rate_limit_N_per_s": [0]}, "actuators.slew_rate_limit_N_per_s"),  # 0 would read as no limit
+    ({"sensors.resolution": [1e-6, -1.0, 1e-6]}, "sensors.resolution"),
+    ({"sensors.noise_sigma": [1e-6, 1e-6]}, "sensors.noise_sigma"),
+    ({"actuators.force_limit": [-5.0]}, "actuators.force_limit"),
+    ({"actuators.slew_rate_limit": [0]}, "actuators.slew_rate_limit"),  # 0 would read as no limit
     ({"friction.actuated_viscous": [1.0, 2.0]}, "friction.actuated_viscous"),
     ({"friction.actuated_coulomb": [1.0], "friction.coulomb_velocity": 0.0}, "friction.coulomb_velocity"),
 ])

@@ -89,3 +89,15 @@ def test_a_robot_field_error_names_the_robot_key_and_its_line(text, key):
     with pytest.raises(ConfigError) as err:
         resolve(load_scenario_text(text, source="r.yaml"))
     assert err.value.parameter == key and str(err.value).startswith("r.yaml, line 1,")
+
+
+def test_migrate_renames_the_keys_named_after_one_unit():
+    from kdhd_drake.scenario.migrate import migrate_text
+
+    new, _ = migrate_text("robot: puu3\nsensors: {resolution_m: [1.0e-6], noise_sigma_m: [1.0e-7]}\n"
+                          "actuators: {force_limit_N: [30.0], slew_rate_limit_N_per_s: [1.0e4]}\n")
+    s = load_scenario_text(new)
+    assert (s.sensors.resolution, s.sensors.noise_sigma) == ([1e-6], [1e-7])
+    assert (s.actuators.force_limit, s.actuators.slew_rate_limit) == ([30.0], [1e4])
+    with pytest.raises(ConfigError, match="did you mean sensors.resolution"):  # in a new-form file: the new name suggested
+        load_scenario_text("sensors: {resolution_m: [1.0e-6]}\n")
