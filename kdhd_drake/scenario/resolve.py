@@ -242,8 +242,8 @@ def resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenari
         return _resolve(scenario, check_reference)
     except ConfigError as err:
         origin = source_of(scenario)
-        if origin is None:
-            raise
+        if origin is None or any(err.parameter == k or err.parameter.startswith((k + ".", k + "[")) for k in origin[2]):
+            raise  # (not from the file, or a value a change set: the file's line would mislead)
         from .yaml_check import locate
 
         raise locate(err, origin[1], origin[0]) from err

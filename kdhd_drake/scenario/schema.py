@@ -309,6 +309,9 @@ def with_changes(scenario: Scenario, changes: Optional[dict] = None, **keyword_c
     items.update({k.replace("__", "."): v for k, v in keyword_changes.items()})
     for path, value in items.items():
         _set_path(out, path, value)
+    if source_of(out) is not None:  # a key changed here is no longer what the file says
+        source, text, changed = source_of(out)
+        out.__dict__["_source"] = (source, text, changed | set(items))
     return out
 
 
@@ -373,7 +376,7 @@ def load_scenario_text(text: str, source: str = "<string>", defaults: Optional[S
         from .yaml_check import locate
 
         raise locate(err, text, source) from err
-    scenario.__dict__["_source"] = (source, text)  # not a field: never dumped, hashed or compared
+    scenario.__dict__["_source"] = (source, text, frozenset())  # not a field: never dumped, hashed or compared
     return scenario
 
 
@@ -398,9 +401,10 @@ def _refuse_the_old_form(text: str, source: str) -> None:
                                 + (f" ({'; '.join(notes)})" if notes else "") + ":\n\n" + new)
 
 
-def source_of(scenario) -> Optional[tuple[str, str]]:
-    """(file name, YAML text) a scenario was read from (:func:`load_scenario_text`), else None; a
-    copy (``with_changes``) keeps it, so that an error still points into the file."""
+def source_of(scenario) -> Optional[tuple[str, str, frozenset]]:
+    """(file name, YAML text, the dotted keys changed since) a scenario was read from
+    (:func:`load_scenario_text`), else None; a copy (``with_changes``) keeps it and adds the keys it
+    changed, so that an error still points into the file, but not for a value the file does not hold."""
     return getattr(scenario, "__dict__", {}).get("_source")
 
 

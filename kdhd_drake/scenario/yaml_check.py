@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import types
 import typing
 
@@ -60,10 +61,15 @@ def _type_name(tp) -> str:
         tp, f"mapping of {getattr(tp, '__name__', tp)}" if _fields_of(tp) is not None else str(tp))
 
 
+def _variant_tag(node):
+    """The node's local YAML tag (``!Serial``: a variant's), or None (YAML's own ``!!`` tags too)."""
+    return node.tag if isinstance(node.tag, str) and node.tag.startswith("!") and not node.tag.startswith("!!") else None
+
+
 def _scalar(node):
     if not isinstance(node, yaml.ScalarNode):
         return None
-    if isinstance(node.tag, str) and node.tag.startswith("!") and not node.tag.startswith("!!"):
+    if _variant_tag(node):
         return node.value  # a variant's tag on a scalar (reported by check_variant)
     return yaml.safe_load(yaml.serialize(node))
 
@@ -148,7 +154,7 @@ class _Checker:
         the first without one; its keys checked as that variant's."""
         tags = {f"!{v.__name__}": v for v in variants}
         names = ", ".join(tags)
-        tag = node.tag if isinstance(node.tag, str) and node.tag.startswith("!") and not node.tag.startswith("!!") else None
+        tag = _variant_tag(node)
         if tag is None and not isinstance(node, yaml.MappingNode):
             return self.fail(node, key, self.value(node), f"one of the variants {names}, written with its tag (e.g. {key}: "
                                                           f"{next(iter(tags))} {{...}})")
@@ -197,8 +203,6 @@ def check_yaml(text: str, schema, source: str = "<string>", prefix: str = "") ->
 def _node_at(node, key: str):
     """The deepest node of a composed YAML document along the dotted ``key`` (``a.b[2].c``), and
     whether it is the key's own node (False: an ancestor, the key itself is not in the file)."""
-    import re
-
     parts = [p for p in re.split(r"\.|(\[\d+\])", key) if p]
     for part in parts:
         child = None
@@ -228,6 +232,5 @@ def locate(err: ConfigError, text: str, source: str) -> YamlSchemaError:
     if node is not None and not own:
         what = f"{err.parameter} = {err.value!r} (not set in the file: its default or a derived value): expected {err.expected}"
     mark = node.start_mark if node is not None and (own or node is not root) else None
-    located = YamlSchemaError(source, err.parameter, err.value, err.expected, (mark.line + 1) if mark else 0,
-                              (mark.column + 1) if mark else 0, what)
-    return located
+    return YamlSchemaError(source, err.parameter, err.value, err.expected, (mark.line + 1) if mark else 0,
+                           (mark.column + 1) if mark else 0, what)

@@ -72,3 +72,17 @@ def test_a_missing_model_says_not_found_what_is_accepted_and_what_ships():
     assert err.parameter == "robot.model" and "not found" in msg
     assert "URDF" in msg and "SDF" in msg and "panda.urdf" in msg and "scara.sdf" in msg
     assert f"line {_line_of(text, 'model: panda_arm_v2')}," in msg
+
+
+def test_a_value_set_by_a_change_is_not_pointed_at_in_the_file():
+    # A sweep's or a script's with_changes: the file's line holds another value, so the error does
+    # not point there; the keys the file still holds do.
+    from kdhd_drake.scenario.schema import with_changes
+
+    s = load_scenario_text((SCENARIOS / "case_b.yaml").read_text(), source="b.yaml")
+    with pytest.raises(ConfigError) as err:
+        resolve(with_changes(s, {"controller.k_P[2]": -1.0}))
+    assert err.value.parameter == "controller.k_P[2]" and "b.yaml" not in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        resolve(with_changes(with_changes(s, {"duration": 1.0}), {"wrench.force_W": [1.0]}))
+    assert "b.yaml" not in str(err.value)
