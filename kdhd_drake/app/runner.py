@@ -37,11 +37,12 @@ def _rotational(sig) -> np.ndarray:
     return np.array([u == "rad" for _, u in sig.spec["e"]])
 
 
-def effort_peaks(sig) -> dict:
-    """The largest |effort| of each actuated joint (``tau_max``) with its unit (``tau_unit``: "N"
-    for a prismatic joint, "N m" for a revolute one), and the largest over the joints of each unit
-    (``tau_max_overall_N``, ``tau_max_overall_N_m``): a peak never mixes forces and torques."""
-    peaks, units = max_abs(sig["tau"]), [u for _, u in sig.spec["tau"]]
+def effort_peaks(tau, units) -> dict:
+    """The largest |effort| of each actuated joint in ``tau`` (rows: samples; ``tau_max``) with its
+    unit (``tau_unit``: "N" for a prismatic joint, "N m" for a revolute one), and the largest over
+    the joints of each unit (``tau_max_overall_N``, ``tau_max_overall_N_m``): a peak never mixes
+    forces and torques."""
+    peaks, units = max_abs(tau), list(units)
     out = {"tau_max": peaks.tolist(), "tau_unit": units}
     for unit in dict.fromkeys(units):
         out["tau_max_overall_" + unit.replace(" ", "_")] = float(max(p for p, u in zip(peaks, units) if u == unit))
@@ -89,7 +90,7 @@ def run_metrics(sig) -> dict:
         "duration_s": float(sig.t[-1]),
         "E_tot_N2s": total_effort(sig.t, sig["tau"]),
     }
-    out.update(effort_peaks(sig))
+    out.update(effort_peaks(sig["tau"], [u for _, u in sig.spec["tau"]]))
     parts = {name: _split_by_unit(sig, v) for name, v in
              (("e_max", max_abs(e)), ("iae", iae), ("final", final_disp), ("expected", expected))}
     out.update(e_max_mm=parts["e_max"][0], iae_mm_s=parts["iae"][0], iae_total_mm_s=float(np.sum(iae[~rotational])) * 1e3,

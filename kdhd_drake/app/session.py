@@ -21,7 +21,8 @@ def visible_push_N(r, direction_W) -> float:
     resolved scenario ``r`` by PUSH_VISIBLE_M at rest (its static stiffness K_static^-1 F along it)."""
     d = np.asarray(direction_W, dtype=float) / np.linalg.norm(direction_W)
     x = np.linalg.solve(r.static_stiffness(), r.robot.generalized_force(d, np.zeros(3)))
-    along = abs(sum(x[j] * d[i - 3] for j, i in enumerate(r.robot.kinematics.task.selection) if i >= 3))
+    along_W = r.robot.kinematics.task.translation_error(x)  # the deflection's translation, W frame
+    along = abs(float(np.dot(along_W, d[:len(along_W)])))
     return float(f"{PUSH_VISIBLE_M / along:.2g}")
 RESTART_KEYS = ("controller.alpha", "controller.n")  # structural: a new controller, its history from that sample
 

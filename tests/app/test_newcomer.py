@@ -28,13 +28,8 @@ def test_run_prints_the_headline_metrics_beside_the_analytic_steady_state(tmp_pa
 def test_efforts_are_reported_per_joint_with_their_units():
     from kdhd_drake.app.runner import effort_peaks
 
-    class Sig:  # two prismatic and one revolute joint, by hand
-        spec = {"tau": [("1", "N"), ("2", "N"), ("3", "N m")]}
-
-        def __getitem__(self, name):
-            return np.array([[1.0, -5.0, 2.0], [-3.0, 4.0, -7.0]])
-
-    peaks = effort_peaks(Sig())
+    # Two prismatic and one revolute joint, by hand.
+    peaks = effort_peaks(np.array([[1.0, -5.0, 2.0], [-3.0, 4.0, -7.0]]), ["N", "N", "N m"])
     assert peaks["tau_max"] == [3.0, 5.0, 7.0] and peaks["tau_unit"] == ["N", "N", "N m"]
     assert peaks["tau_max_overall_N"] == 5.0 and peaks["tau_max_overall_N_m"] == 7.0
 

@@ -143,10 +143,11 @@ def _write_controller_outputs(out, r, signals, summary):
 
     out = ensure_writable_dir(out)
     write_signals_csv(out / "signals.csv", r, signals)
-    from ...core.metrics import integral_absolute_error, max_abs, total_effort
+    from ...core.metrics import integral_absolute_error, total_effort
+    from ..runner import effort_peaks
 
-    peaks, units = max_abs(signals["tau"]), [u for _, u in r.robot.signal_spec()["tau"]]
-    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law, "tau_max": peaks.tolist(), "tau_unit": units,
+    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law,
+               **effort_peaks(signals["tau"], [u for _, u in r.robot.signal_spec()["tau"]]),
                "E_tot_N2s": total_effort(signals["t"], signals["tau"]),
                "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bridge": summary}
     write_json(out / "metrics.json", metrics)
