@@ -42,7 +42,7 @@ def _default(f) -> str:
 def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
     """[(dotted key, type, default, unit, doc)] of every key of the Scenario schema, nested; doc
     and unit as each field declares them (:func:`~kdhd_drake.core.fields.documented`)."""
-    from ..core.fields import field_doc
+    from ..core.fields import field_doc, variants_of
     from ..scenario.schema import Scenario
 
     cls = cls or Scenario
@@ -61,7 +61,7 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
                 rows.append((f"{key}.{g.name}", _type_name(g.type), repr(getattr(default, g.name)), "",
                              f"see [`{name}`]({DRAKE_CONFIG_DOCS[name]})"))
             continue
-        variants = _variants(tp)
+        variants = variants_of(tp)
         if variants:  # a tagged variant (the robot): each variant's keys under it, said whose they are
             tags = ", ".join(f"`!{v.__name__}`" for v in variants)
             default = f"!{type(f.default_factory()).__name__} {{}}" if f.default is dataclasses.MISSING else repr(f.default)
@@ -73,14 +73,6 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
         if dataclasses.is_dataclass(inner):
             rows += scenario_keys(inner, f"{key}[i]." if typing.get_origin(tp) is list else f"{key}.")
     return rows
-
-
-def _variants(tp) -> list:
-    """The dataclasses of a Union of dataclasses (a variant chosen by its YAML tag), else []."""
-    if typing.get_origin(tp) is not typing.Union:
-        return []
-    args = [a for a in typing.get_args(tp) if a is not type(None)]
-    return args if len(args) > 1 and all(dataclasses.is_dataclass(a) for a in args) else []
 
 
 def scenario_reference_markdown() -> str:

@@ -29,3 +29,15 @@ def with_resolved_types(cls):
         f.type = hints[f.name]
     cls.__annotations__ = {name: hints[name] for name in cls.__dict__.get("__annotations__", {})}
     return cls
+
+
+def variants_of(tp) -> list:
+    """The dataclasses of a union of several dataclasses (``Optional`` or not): a variant chosen in
+    YAML by its tag, as Drake's (``robot: !Serial {...}``); [] for any other type."""
+    import types
+    import typing
+
+    if typing.get_origin(tp) not in (typing.Union, types.UnionType):
+        return []
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    return args if len(args) > 1 and all(dataclasses.is_dataclass(a) for a in args) else []

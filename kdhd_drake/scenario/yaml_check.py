@@ -19,6 +19,7 @@ import typing
 import yaml
 
 from ..core.errors import ConfigError
+from ..core.fields import variants_of
 
 
 class YamlSchemaError(ConfigError):
@@ -93,7 +94,7 @@ class _Checker:
                 return  # null for an Optional
             if len(args) == 1:
                 return self.check(node, args[0], key)
-            if all(_fields_of(a) is not None and dataclasses.is_dataclass(a) for a in args):
+            if variants_of(tp):
                 return self.check_variant(node, args, key)
             return  # a union of scalars: yaml_load_typed decides
         fields = _fields_of(tp)
