@@ -279,3 +279,10 @@ class Puu3Kinematics(RobotKinematics):
 
     def gravity_effort(self, q, x):
         return gravity_effort(x, self.g_W, self.geom) if self._gravity else np.zeros(3)
+
+    def compile_into(self, native) -> None:
+        """This model in a compiled law (:mod:`kdhd_drake.core.compiled`): the geometry as computed here."""
+        g = self.geom
+        s_min = g.l * math.sin(math.radians(g.min_leg_elevation_deg))
+        native.set_puu3(g.l, g.rho, np.ascontiguousarray(g.fk_matrix), np.array(g.rho_u0_xy), np.ascontiguousarray(g.rho_u_xy),
+                        np.ascontiguousarray(g.u), g.m_platform, g.m_leg, g.m_slider, s_min, np.ascontiguousarray(self.g_W))

@@ -233,3 +233,14 @@ class StewartKinematics(RobotKinematics):
 
     def gravity_effort(self, q, x):
         return gravity_effort(x, self.geom) if self._gravity else np.zeros(6)
+
+    def compile_into(self, native) -> None:
+        """This model in a compiled law (:mod:`kdhd_drake.core.compiled`); G and the Newton
+        tolerances are this module's."""
+        g = self.geom
+        native.set_stewart(np.ascontiguousarray(g.A), np.ascontiguousarray(g.b), g.m_platform, g.m_cylinder, g.m_rod,
+                           g.cylinder_length, g.rod_length, bool(self._gravity), np.ascontiguousarray(g.home))
+
+    def compiled_start(self, native) -> None:
+        """The compiled forward kinematics start from this model's guess (see :meth:`reset`)."""
+        native.stewart_start(np.ascontiguousarray(self._last, dtype=float))

@@ -150,6 +150,17 @@ class PlantKinematics(RobotKinematics):
         posture = np.zeros(self.num_q) if self.q_nullspace is None else self.K_n * (q - self.q_nullspace)
         return tau + self.nullspace_projector(q, J) @ (-posture - self.D_n * np.asarray(q_dot, dtype=float))
 
+    def compile_into(self, native) -> None:
+        """This arm in a compiled law (:mod:`kdhd_drake.core.compiled`): a Pinocchio model of the
+        same plant (:func:`describe_to_pinocchio`), the gravity, the null-space term and its damping."""
+        code = {"none": 0, "dynamic": 1, "classic": 2}[self.nullspace_kind]
+        native.set_serial(self._gravity, code, np.ascontiguousarray(self.K_n), np.ascontiguousarray(self.D_n), DAMPING_EPS, DAMPING_MAX)
+        describe_to_pinocchio(self.plant, self.frame, native)
+
+    def compiled_start(self, native) -> None:
+        """The null-space posture, as it is at the first sample (the start configuration by default)."""
+        native.set_posture(np.zeros(0) if self.q_nullspace is None else np.ascontiguousarray(self.q_nullspace, dtype=float))
+
     def inverse(self, x_target, q_guess, tol=1e-12, max_iter=100) -> np.ndarray:
         """Joint positions that put the end effector at ``x_target``: Newton's method on the task
         error from ``q_guess`` with the (pseudo-)inverse of J (a redundant arm: the solution nearest
@@ -167,6 +178,62 @@ class PlantKinematics(RobotKinematics):
             q = q + np.linalg.lstsq(J, e, rcond=None)[0]
         raise WorkspaceError(f"x = {np.round(x_target, 6).tolist()} is not reachable from q_guess = "
                              f"{np.round(np.asarray(q_guess, dtype=float), 4).tolist()} (inverse kinematics did not converge)")
+
+
+def describe_to_pinocchio(plant, frame, native) -> None:
+    """Describe a finalized plant's tree to the compiled law's Pinocchio model, joint by joint in
+    the order of q: each revolute or prismatic joint with its axis and its frame F in its parent
+    joint's frame (welds folded into the body they hang from), each body's spatial inertia (from
+    the plant, so whatever was added to it in code is there too) on its joint, the actuators'
+    reflected inertia as Pinocchio's armature, and ``frame`` as the end effector."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import BodyIndex, JointIndex, PrismaticJoint, RevoluteJoint, WeldJoint
+
+    world = plant.world_body().index()
+    joint_of, X_JB = {world: 0}, {world: RigidTransform()}  # the Pinocchio joint a body moves with, and the body in its frame
+    joints = [plant.get_joint(JointIndex(i)) for i in range(plant.num_joints())]
+    armature = {plant.get_joint_actuator(i).joint().index(): plant.get_joint_actuator(i).default_reflected_inertia()
+                for i in plant.GetJointActuatorIndices()}
+    welds = [j for j in joints if isinstance(j, WeldJoint)]
+    moving = sorted((j for j in joints if j.num_velocities() > 0), key=lambda j: j.position_start())
+    for k, j in enumerate(moving):
+        if not isinstance(j, (RevoluteJoint, PrismaticJoint)) or j.position_start() != k:
+            raise ConfigError(robot_key("model"), j.name(), "revolute and prismatic joints only, in the order of q, for the compiled law")
+
+    def X_PF(j):
+        return j.frame_on_parent().GetFixedPoseInBodyFrame()
+
+    while welds or moving:
+        # A weld whose parent is placed first (its child moves with that joint), else the next joint of q.
+        j = next((w for w in welds if w.parent_body().index() in joint_of), None) or (moving[0] if moving else welds[0])
+        P, C = j.parent_body().index(), j.child_body().index()
+        if P not in joint_of:
+            raise ConfigError(robot_key("model"), j.name(), "a tree of bodies rooted at the world, its joints in the order of q")
+        X_CM = j.frame_on_child().GetFixedPoseInBodyFrame()
+        if isinstance(j, WeldJoint):
+            welds.remove(j)
+            joint_of[C] = joint_of[P]
+            X_JB[C] = X_JB[P] @ X_PF(j) @ j.X_FM() @ X_CM.inverse()
+            continue
+        moving.pop(0)
+        kind, axis = (0, j.revolute_axis()) if isinstance(j, RevoluteJoint) else (1, j.translation_axis())
+        joint_of[C] = native.add_joint(joint_of[P], kind, np.ascontiguousarray(axis, dtype=float),
+                                       np.ascontiguousarray((X_JB[P] @ X_PF(j)).GetAsMatrix4()), j.name(),
+                                       float(armature.get(j.index(), 0.0)))
+        X_JB[C] = X_CM.inverse()
+    for i in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(i))
+        if body.index() == world:
+            continue
+        M_BBo_B = body.default_spatial_inertia()
+        if not M_BBo_B.get_mass() > 0:
+            continue
+        com = M_BBo_B.get_com()
+        I_com = M_BBo_B.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
+        native.add_body(joint_of[body.index()], M_BBo_B.get_mass(), np.ascontiguousarray(com), np.ascontiguousarray(I_com),
+                        np.ascontiguousarray(X_JB[body.index()].GetAsMatrix4()))
+    B = frame.body().index()
+    native.add_frame(joint_of[B], np.ascontiguousarray((X_JB[B] @ frame.GetFixedPoseInBodyFrame()).GetAsMatrix4()), frame.name())
 
 
 class _prefixed:

@@ -158,7 +158,8 @@ def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, re
     s = r.scenario
     ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
         r.law, s.controller.actuation_delay_samples, s.controller.computation_delay, r.encoder, r.actuators,
-        max_orientation_error_rad=s.health.max_orientation_error_rad, live_gains=live_gains))
+        max_orientation_error_rad=s.health.max_orientation_error_rad, live_gains=live_gains,
+        implementation=s.controller.implementation))
     builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
     ref = None
     if reference:

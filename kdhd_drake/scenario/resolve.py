@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.compiled import check_implementation, native_module
 from ..core.control import ImpedanceControlLaw, check_delays, check_derivative
 from ..core.errors import ConfigError
 from ..core.fractional import check_history_start
@@ -304,6 +305,8 @@ def _resolve(scenario: Scenario, check_reference: bool = True) -> ResolvedScenar
     if check_reference:
         robot.check_reference(reference, np.arange(0.0, T + gains.Ts / 2, gains.Ts))
     law = ImpedanceControlLaw(gains, robot.kinematics, c.derivative, c.history_start, frac_filter)
+    if check_implementation(c.implementation) == "compiled":
+        native_module()  # (installed, or an error that says how)
     n_samples = int(round(T / gains.Ts)) + 1
     sn, ac, nq = scenario.sensors, scenario.actuators, robot.kinematics.num_q
     encoder = encoder_model(sn.resolution, sn.noise_sigma, sn.filter_time_constant_s, gains.Ts, sn.seed, nq,

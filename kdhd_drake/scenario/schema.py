@@ -95,6 +95,9 @@ class ControllerConfig:
     alpha: float = documented(0.5, doc="The order of the fractional derivative, in (0, 2); the paper's half-order is 0.5.")
     discretization: DiscretizationConfig = documented(factory=DiscretizationConfig, doc=(
         "How s^alpha is discretised (a section; truncated GL by default)."))
+    implementation: str = documented("compiled", doc=(
+        "How the law runs: `compiled` (one C++ call per sample, the default; `make install` builds it) or `python` (the Python law, "
+        "its readable specification; the same numbers to round-off)."))
     derivative: str = documented("backward_difference", doc=(
         "The velocity of the damping term: `backward_difference` (from the error history) or `measured_velocity`."))
     history_start: str = documented("first_sample", doc=(

@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from ..core.compiled import CompiledLaw, check_implementation
 from ..core.control import ImpedanceControlLaw, check_delays
 from ..core.errors import SimulationHealthError, StartPoseWarning, WorkspaceError
 from ..core.hardware import ActuatorLimits, EncoderModel
@@ -79,7 +80,7 @@ class ImpedanceController(LeafSystem):
     def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, computation_delay: float = 0.0,
                  encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None,
                  start_error_tolerance: float | None = 0.05, max_orientation_error_rad: float | None = None,
-                 live_gains: bool = False):
+                 live_gains: bool = False, implementation: str = "compiled"):
         super().__init__()
         # Live gains (the interactive mode): an abstract input port "gains" carrying ImpedanceGains,
         # read at each sample; a new value takes effect at that sample. The controller then steps a
@@ -98,6 +99,10 @@ class ImpedanceController(LeafSystem):
         Ts = law.gains.Ts
         actuation_delay_samples, computation_delay = check_delays(actuation_delay_samples, computation_delay, Ts)
         self._law = law
+        # implementation "compiled": the law's compiled twin steps (kdhd_drake.core.compiled), writing
+        # straight into this system's state; "python": the law itself (its specification).
+        self.implementation = check_implementation(implementation)
+        self._compiled = CompiledLaw(law) if implementation == "compiled" else None
         nq, nx, ne = law.kinematics.num_q, law.kinematics.num_x, law.kinematics.num_e
         self._nq = nq
         self._delay = actuation_delay_samples
@@ -108,11 +113,14 @@ class ImpedanceController(LeafSystem):
         self._pending = self.DeclareDiscreteState(actuation_delay_samples * nq) if actuation_delay_samples else None
         self._actuation = self.DeclareDiscreteState(nq)
         layout = diagnostics_layout(nx, ne, nq)
+        self._e_part, self._tau_part = layout["error"], layout["effort_commanded"]
         self._diag = self.DeclareDiscreteState(layout[JOINT_DIAGNOSTICS[-1]].stop)
         self._started = self.DeclareDiscreteState(1)  # 0 before the first sample, then 1
         self._filtered = self.DeclareDiscreteState(nq) if self._encoder is not None else None
         self._limited = self.DeclareDiscreteState(nq) if self._actuators is not None else None
         self._ready = self.DeclareDiscreteState(nq) if computation_delay > 0 else None
+        self._direct = self._actuators is None and not self._delay and self._ready is None
+        self._scratch = np.zeros(nq)
         self._q_port = self.DeclareVectorInputPort("q_measured", nq)
         self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
@@ -163,32 +171,50 @@ class ImpedanceController(LeafSystem):
             if gains is not self._gains_used:
                 if self._gains_used is not None:
                     self.gain_changes.append((context.get_time(), self._gains_used, gains))
+                if self._compiled is not None:
+                    self._compiled.set_gains(gains)
                 law.gains = self._gains_used = gains
+        diag = None
         try:
-            history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
+            if self._compiled is not None:  # one compiled call, into this system's state
+                diag = discrete_state.get_mutable_vector(self._diag).get_mutable_value()
+                tau = diag[self._tau_part]
+                angle = self._compiled.step_into(history, started, q, x_d, q_dot, x_d_dot,
+                                                 discrete_state.get_mutable_vector(self._history).get_mutable_value(), diag,
+                                                 self._tau_buffer(discrete_state))
+                e = diag[self._e_part]
+            else:
+                history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
+                tau, e = out.tau, out.e
         except WorkspaceError as err:
             raise SimulationHealthError(f"at t = {context.get_time():.4f} s the measured joint positions "
                                         f"{np.round(q, 6).tolist()} give no valid pose: {err}") from err
-        discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
+        if diag is None:
+            discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         if self._orientation is not None:
-            angle = float(np.linalg.norm(out.e[self._orientation]))
-            if law.kinematics.task.orientation_error == "quaternion":
-                angle = 2.0 * math.asin(min(angle, 1.0))
+            if diag is None:
+                angle = float(np.linalg.norm(e[self._orientation]))
+                if law.kinematics.task.orientation_error == "quaternion":
+                    angle = 2.0 * math.asin(min(angle, 1.0))
             if angle > self._max_orientation:
                 raise SimulationHealthError(
                     f"at t = {context.get_time():.4f} s the orientation error is {angle:.3f} rad, above "
                     f"health.max_orientation_error_rad = {self._max_orientation:g} (near pi the error flips and the "
                     "restoring torque reverses)")
-        if not started and self._start_tolerance is not None and np.max(np.abs(out.e)) > self._start_tolerance:
+        if not started and self._start_tolerance is not None and np.max(np.abs(e)) > self._start_tolerance:
             warnings.warn(StartPoseWarning(
-                f"the first sample (t = {context.get_time():.4g} s) has an error of {np.round(out.e, 4).tolist()} "
+                f"the first sample (t = {context.get_time():.4g} s) has an error of {np.round(e, 4).tolist()} "
                 f"(x_d - x, m or rad), above start_error_tolerance = {self._start_tolerance:g}: the robot does not "
                 "start at its reference. Set its start pose (e.g. robot.set_start(handles, plant_context, x_d(0))) "
                 "or expect a large effort at the first samples"), stacklevel=2)
-        applied = out.tau
+        if diag is not None and self._direct:  # the compiled law wrote the applied effort too
+            if not started:
+                discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
+            return _SUCCEEDED
+        applied = tau if diag is None else np.array(tau)
         if self._actuators is not None:
             previous = context.get_discrete_state(self._limited).value() if started else np.zeros(self._nq)
-            applied = self._actuators.apply(out.tau, previous)
+            applied = self._actuators.apply(applied, previous)
             discrete_state.get_mutable_vector(self._limited).SetFromVector(applied)
         if self._delay:
             pending = context.get_discrete_state(self._pending).value()
@@ -196,11 +222,19 @@ class ImpedanceController(LeafSystem):
             applied = pending[(self._delay - 1) * self._nq:]  # tau_{k-m}
         target = self._ready if self._ready is not None else self._actuation
         discrete_state.get_mutable_vector(target).SetFromVector(applied)
-        discrete_state.get_mutable_vector(self._diag).SetFromVector(
-            np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac, q, out.tau]))
+        if diag is None:
+            discrete_state.get_mutable_vector(self._diag).SetFromVector(
+                np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac, q, out.tau]))
         if not started:  # (the state on entry is a copy of the context's: later samples keep the 1)
             discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
         return _SUCCEEDED
+
+    def _tau_buffer(self, discrete_state):
+        """Where the compiled law writes tau: the applied effort itself when nothing stands between
+        (no actuator limits, no delays), else a buffer of its own."""
+        if self._direct:
+            return discrete_state.get_mutable_vector(self._actuation).get_mutable_value()
+        return self._scratch
 
     def _apply_ready(self, context, state):
         """t_k + d: the effort of sample k reaches the plant."""
