@@ -9,7 +9,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: install reproduce test test-fast lint bench docs clean-venv
+.PHONY: install native reproduce test test-fast lint bench docs clean-venv
 
 # Every dependency at the tested version of constraints.txt (the README's numbers come from it);
 # pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
@@ -21,7 +21,17 @@ $(BIN)/.installed: pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt pip
 	@echo "installing kdhd-drake and its dependencies at the versions of constraints.txt ..."
 	$(BIN)/python -m pip install --progress-bar on -c constraints.txt -e '.[test]'
+	$(MAKE) native
 	touch $@
+
+# The compiled laws (native/: C++17, Eigen, Pinocchio's headers, nanobind), built with the pinned
+# build requirements of native/pyproject.toml (about 3 minutes); they need a C++17 compiler.
+CXX_CHECK := printf 'int main() { if constexpr (sizeof(int) > 0) return 0; }' | $${CXX:-c++} -std=c++17 -x c++ - -o /dev/null
+native: pyproject.toml native/pyproject.toml native/CMakeLists.txt $(wildcard native/src/*)
+	@$(CXX_CHECK) 2>/dev/null || { echo "error: the compiled laws need a C++17 compiler (g++ >= 9 or clang >= 10) as c++ or \$$CXX;" \
+		"on Debian or Ubuntu: sudo apt install g++ cmake ninja-build" >&2; exit 1; }
+	@echo "building the compiled laws (kdhd_drake_native: C++17, Eigen, Pinocchio, nanobind; a few minutes) ..."
+	$(BIN)/python -m pip install --progress-bar off -c constraints.txt ./native
 
 install: $(BIN)/.installed
 	@echo "installed: $(BIN)/kdhd-drake, $(BIN)/python (activate with: . $(BIN)/activate)"

@@ -8,10 +8,12 @@ Prints Markdown tables of:
    closure error, and the case B steady-state error (KDHDc) at that step;
 3. the controller's cost per update (the pure law) and a 2 s run for n = 10, 100, 1000;
 4. the whole `reproduce` wall time (skip with --no-reproduce);
-5. each robot (case A on the 3-PUU, case A in six coordinates on the Stewart platform, a 5 s
-   arm_reorient on the Panda; 1 ms plant steps): the run against the same plant driven by a C++
-   TrajectorySource replaying the run's own efforts (no controller, no Python), as a ratio in one
-   run, and the pure law's cost per sample (``--robots-only``: this table alone); then case A at
+5. each robot (case A on the 3-PUU, scara_approach on the SCARA, case A in six coordinates on the
+   Stewart platform, a 5 s arm_reorient on the Panda; 1 ms plant steps): the run against the same
+   plant driven by a C++ TrajectorySource replaying the run's own efforts (no controller, no
+   Python), as a ratio in one run, and the law's cost per sample, with the compiled law (its one
+   call into buffers) and the Python law beside it, and the goals of the compiled laws
+   (``--robots-only``: this table and the bus's goal run alone); then case A at
    three plant steps against two ceilings: the same run with its law replaced by a table look-up of
    its own outputs (what any faster law in the same Python sample could reach), then also without
    the health check and without the loggers: the time per sample of the law, the check, the loggers
@@ -192,27 +194,46 @@ def _replay_time(r, sig) -> float:
     return time.perf_counter() - t0
 
 
-def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | None = None):
-    """(controller run [s], plant alone replaying its efforts [s], pure law per sample [us]) of a
-    shipped scenario's run (at ``plant_step`` [s] if given), best of ``repeat``."""
+def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | None = None, implementation="compiled"):
+    """(controller run [s], plant alone replaying its efforts [s], law per sample [us]) of a shipped
+    scenario's run (at ``plant_step`` [s] if given) with the law's ``implementation``, best of
+    ``repeat``. The compiled law's cost is its one call as the controller makes it (into buffers);
+    the Python law's, its ``step``."""
+    from kdhd_drake.core.compiled import CompiledLaw
     from kdhd_drake.scenario.cases import shipped_scenario
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
     from kdhd_drake.scenario.schema import with_changes
 
-    s = with_changes(shipped_scenario(name), {"duration": duration, **({"plant_config.time_step": plant_step} if plant_step else {})})
+    s = with_changes(shipped_scenario(name), {"duration": duration, "controller.implementation": implementation,
+                                              **({"plant_config.time_step": plant_step} if plant_step else {})})
     r = resolve(s)
     sig = simulate(r)
 
     run = min(_advance_time(r) for _ in range(repeat))
     plant = min(_replay_time(r, sig) for _ in range(repeat))
     law = r.law
-    q = sig["q"][10]
-    x_d = sig["xd"][10]
+    q = np.ascontiguousarray(sig["q"][10])
+    x_d = np.ascontiguousarray(sig["xd"][10])
     q_dot = np.zeros(len(q))
+    x_d_dot = np.zeros(law.kinematics.num_e)
     state = law.step(np.zeros(law.state_size), False, q, x_d, q_dot)[0]
-    per = min(timeit.repeat(lambda: law.step(state, True, q, x_d, q_dot), number=500, repeat=3)) / 500
+    if implementation == "compiled":
+        c = CompiledLaw(law)
+        c.start()
+        out_state, diag, tau = np.empty(c.state_size), np.empty(c.diagnostics_size), np.empty(c.num_q)
+        call = lambda: c.native.step(state, True, q, x_d, q_dot, x_d_dot, out_state, diag, tau)  # noqa: E731
+    else:
+        call = lambda: law.step(state, True, q, x_d, q_dot)  # noqa: E731
+    number = 5000 if implementation == "compiled" else 500
+    per = min(timeit.repeat(call, number=number, repeat=5)) / number
     return run, plant, per * 1e6
+
+
+# The goals of the compiled laws (issue #32): the law per sample [us], and the speed against the
+# plant alone at a 1 ms plant step, by ROBOT_RUNS' scenario.
+LAW_GOAL_US = {"case_a": 5.0, "scara_approach": 5.0, "stewart_case_a": 15.0, "arm_reorient": 15.0}
+SPEED_GOAL = {"case_a": 0.80, "scara_approach": 0.70, "stewart_case_a": 0.70, "arm_reorient": 0.60}
 
 
 class _LookedUpLaw:
@@ -249,7 +270,9 @@ def ceilings(name: str, duration: float, plant_step: float | None = None, repeat
     from kdhd_drake.scenario.run import simulate
     from kdhd_drake.scenario.schema import with_changes
 
-    changes = {"duration": duration, **({"plant_config.time_step": plant_step} if plant_step else {})}
+    # (The Python law: the look-up replaces its step; the compiled path would compile the real law.)
+    changes = {"duration": duration, "controller.implementation": "python",
+               **({"plant_config.time_step": plant_step} if plant_step else {})}
     r = resolve(with_changes(shipped_scenario(name), changes))
     sig = simulate(r)
     unchecked = resolve(with_changes(shipped_scenario(name), dict(changes, **{"health.check_period": 1e3})))
@@ -280,6 +303,7 @@ def main(argv=None):
     ap = script_parser(__doc__)
     ap.add_argument("--no-reproduce", action="store_true", help="skip timing the whole reproduce")
     ap.add_argument("--robots-only", action="store_true", help="only the per-robot table (item 5)")
+    ap.add_argument("--no-bus", action="store_true", help="skip the bus's 60 s real-time goal run (Panda, 1 kHz, both laws)")
     ap.add_argument("--plant-steps", default="0.0005,0.0025", metavar="SECONDS,...",
                     help="case A's ratio to the plant alone also at these plant steps (item 5)")
     args = ap.parse_args(argv)
@@ -288,12 +312,14 @@ def main(argv=None):
     from importlib.metadata import version
 
     print(f"Machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, drake {version('drake')}\n")
-    print("| robot, run (1 ms plant) | controller run | plant alone (its efforts replayed) | speed: ratio to the plant alone "
-          "| pure law per sample |\n|---|---|---|---|---|")
+    print("| robot, run (1 ms plant) | plant alone (its efforts replayed) | compiled law: run | speed: ratio to the plant "
+          "alone (goal) | law per sample (goal) | Python law: run | speed | law per sample |\n|---|---|---|---|---|---|---|---|")
     for label, name, duration in ROBOT_RUNS:
         run, plant, per = robot_benchmark(name, duration)
-        print(f"| {label}, {duration:g} s | {run:.2f} s ({duration / run:.1f}x real time) | {plant:.2f} s "
-              f"({duration / plant:.1f}x) | {plant / run:.2f} | {per:.0f} µs |")
+        run_py, plant_py, per_py = robot_benchmark(name, duration, implementation="python")
+        print(f"| {label}, {duration:g} s | {plant:.2f} s ({duration / plant:.1f}x real time) | {run:.2f} s | "
+              f"**{plant / run:.2f}** (≥ {SPEED_GOAL[name]:.2f}) | **{per:.1f} µs** (≤ {LAW_GOAL_US[name]:g} µs) | {run_py:.2f} s | "
+              f"{plant_py / run_py:.2f} | {per_py:.0f} µs |", flush=True)
     print("\n| case A (7 s), plant step | speed: ratio to the plant alone |\n|---|---|")
     for h in (float(v) for v in args.plant_steps.split(",") if v.strip()):
         run, plant, _ = robot_benchmark("case_a", 7.0, plant_step=h)
@@ -315,6 +341,15 @@ def main(argv=None):
         for fn, us in rows:
             print(f"| `{fn}` | {us:.0f} |")
         print(f"| all Python | {total:.0f} |\n")
+    if not args.no_bus:
+        import bridge_latency
+
+        print("\nThe bus in real time, the goal's run (`benchmarks/bridge_latency.py --goal`: status sent -> its command "
+              "at the robot; goal: p99 <= 0.25 ms, at most 1 missed deadline in 10^4):\n")
+        print("| run | law | Ts | median | 99th percentile | max | missed deadlines | real-time factor |\n|---|---|---|---|---|---|---|---|")
+        with tempfile.TemporaryDirectory() as d:
+            for implementation in ("compiled", "python"):
+                print(bridge_latency.run("Panda, arm_reorient", "arm_reorient.yaml", 0.001, Path(d), implementation, 60.0), flush=True)
     if args.robots_only:
         return
     counts, steps, off = python_callbacks()

@@ -38,6 +38,15 @@ def native_module():
     return kdhd_drake_native
 
 
+def compilable(law: ImpedanceControlLaw) -> bool:
+    """The compiled laws are installed and ``law``'s kinematics and filter have a compiled model."""
+    try:
+        import kdhd_drake_native  # noqa: F401
+    except ImportError:
+        return False
+    return hasattr(law.kinematics, "compile_into") and isinstance(law.filter, (TruncatedGL, IIRFilter))
+
+
 def check_implementation(implementation) -> str:
     if implementation not in IMPLEMENTATIONS:
         raise ConfigError("controller.implementation", implementation, f"one of {IMPLEMENTATIONS}")

@@ -333,6 +333,7 @@ class SerialRobot(Robot):
         self._joints = [own.plant.get_joint_actuator(JointActuatorIndex(i)).joint()
                         for i in range(own.plant.num_actuators())]
         self.position_limits = (own.plant.GetPositionLowerLimits(), own.plant.GetPositionUpperLimits())
+        self._compiled_kinematics = None  # (made at the first health check)
 
     @classmethod
     def from_config(cls, config, gravity, plant_config, orientation_error):
@@ -379,20 +380,40 @@ class SerialRobot(Robot):
     def health_fault(self, plant_context, health) -> Optional[str]:
         """What is wrong at this state, or None: a joint at its position limit (within
         ``health.joint_limit_margin_rad``), or J's smallest singular value below
-        ``health.min_singular_value`` (a singular configuration)."""
+        ``health.min_singular_value`` (a singular configuration; J from the compiled model where
+        the compiled laws are built, else from the plant)."""
         q = self._health_plant.GetPositions(plant_context)
         lo, hi = self.position_limits
         margin = health.joint_limit_margin_rad
-        for i in range(len(q)):
-            if (np.isfinite(lo[i]) and q[i] <= lo[i] + margin) or (np.isfinite(hi[i]) and q[i] >= hi[i] - margin):
-                return (f"joint {i + 1} is at its limit: q = {q[i]:.4f} in [{lo[i]:.4f}, {hi[i]:.4f}] "
-                        f"(health.joint_limit_margin_rad = {margin:g})")
-        kin = self.kinematics
-        s_min = float(np.linalg.svd(kin.jacobian(q, kin.forward(q)), compute_uv=False)[-1])
+        with np.errstate(invalid="ignore"):
+            at_limit = (q <= lo + margin) | (q >= hi - margin)  # (False where a limit is infinite)
+        if at_limit.any():
+            i = int(np.flatnonzero(at_limit)[0])
+            return (f"joint {i + 1} is at its limit: q = {q[i]:.4f} in [{lo[i]:.4f}, {hi[i]:.4f}] "
+                    f"(health.joint_limit_margin_rad = {margin:g})")
+        s_min = self._smallest_singular_value(q)
         if s_min < health.min_singular_value:
             return (f"the arm is singular: the smallest singular value of J is {s_min:.3g} < "
                     f"health.min_singular_value = {health.min_singular_value:g}")
         return None
+
+    def _smallest_singular_value(self, q) -> float:
+        kin = self.kinematics
+        if self._compiled_kinematics is None:
+            self._compiled_kinematics = False
+            try:
+                import kdhd_drake_native
+
+                from ..core.compiled import ORIENTATION_CODES, TASK_CODES
+
+                native = kdhd_drake_native.Law(TASK_CODES[kin.task.name], kin.task.size, ORIENTATION_CODES[kin.task.orientation_error])
+                kin.compile_into(native)
+                self._compiled_kinematics = native
+            except ImportError:
+                pass
+        if self._compiled_kinematics:
+            return self._compiled_kinematics.smallest_singular_value(np.ascontiguousarray(q, dtype=float))
+        return float(np.linalg.svd(kin.jacobian(q, kin.forward(q)), compute_uv=False)[-1])
 
     def add_health_observer(self, builder, handles, health, prefix=""):
         import functools

@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from ..core.compiled import CompiledLaw, check_implementation
+from ..core.compiled import CompiledLaw, check_implementation, compilable
 from ..core.control import ImpedanceControlLaw, check_delays
 from ..core.errors import SimulationHealthError, StartPoseWarning, WorkspaceError
 from ..core.hardware import ActuatorLimits, EncoderModel
@@ -49,6 +49,11 @@ class ImpedanceController(LeafSystem):
     from that state in Python when evaluated (for a user's own diagram; a logger of
     ``diagnostics`` costs no Python).
 
+    Implementation: ``implementation="compiled"`` steps the law's compiled twin
+    (:class:`~kdhd_drake.core.compiled.CompiledLaw`: one C++ call that writes this system's state
+    in place), ``"python"`` the law itself (its specification; the same numbers to round-off);
+    None (the default): compiled where the law's kinematics has a compiled model, else Python.
+
     Timing (the same for every law and both plant kinds): sample k reads q(t_k) and x_d(t_k),
     t_k = k Ts, and its effort tau_k acts on the plant on [t_k + m Ts + d, t_{k+1} + m Ts + d), m =
     ``actuation_delay_samples``, d = ``computation_delay`` in [0, Ts): an ideal sampler and
@@ -80,7 +85,7 @@ class ImpedanceController(LeafSystem):
     def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, computation_delay: float = 0.0,
                  encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None,
                  start_error_tolerance: float | None = 0.05, max_orientation_error_rad: float | None = None,
-                 live_gains: bool = False, implementation: str = "compiled"):
+                 live_gains: bool = False, implementation: str | None = None):
         super().__init__()
         # Live gains (the interactive mode): an abstract input port "gains" carrying ImpedanceGains,
         # read at each sample; a new value takes effect at that sample. The controller then steps a
@@ -100,7 +105,10 @@ class ImpedanceController(LeafSystem):
         actuation_delay_samples, computation_delay = check_delays(actuation_delay_samples, computation_delay, Ts)
         self._law = law
         # implementation "compiled": the law's compiled twin steps (kdhd_drake.core.compiled), writing
-        # straight into this system's state; "python": the law itself (its specification).
+        # straight into this system's state; "python": the law itself (its specification); None:
+        # compiled where it can be (the laws built, the kinematics with a compiled model), else python.
+        if implementation is None:
+            implementation = "compiled" if compilable(law) else "python"
         self.implementation = check_implementation(implementation)
         self._compiled = CompiledLaw(law) if implementation == "compiled" else None
         nq, nx, ne = law.kinematics.num_q, law.kinematics.num_x, law.kinematics.num_e

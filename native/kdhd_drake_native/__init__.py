@@ -1,9 +1,10 @@
 """The compiled impedance laws of kdhd-drake (C++17, Eigen, Pinocchio, nanobind).
 
 Not used on its own: :mod:`kdhd_drake.core.compiled` builds a :class:`Law` from a Python
-``ImpedanceControlLaw``, which is its specification.
+``ImpedanceControlLaw``, which is its specification; :mod:`kdhd_drake.app.bus.controller` answers
+the bus's statuses with a :class:`BusAnswerer` around one.
 """
 
-from ._laws import Law
+from ._laws import BEYOND, NO_POSE, OLDER, REPEAT, UNREADABLE, BusAnswerer, Law
 
-__all__ = ["Law"]
+__all__ = ["Law", "BusAnswerer", "REPEAT", "OLDER", "UNREADABLE", "NO_POSE", "BEYOND"]

@@ -240,7 +240,8 @@ struct Law {
   double Ts = 0.005;
   // work buffers
   MatrixXd J;
-  VectorXd wrench, tau_g, twist, Jtw;
+  VectorXd wrench, tau_g, twist;
+  std::vector<double> f0;  // a first sample's filter state
 };
 
 }  // namespace kdhd

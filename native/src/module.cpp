@@ -5,6 +5,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include "bus.hpp"
 #include "laws.hpp"
 #include "parallel.hpp"
 #include "serial.hpp"
@@ -16,6 +17,7 @@ using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>
 using Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
+namespace kdhd {
 namespace {
 
 VectorXd vec(const In& a) { return Map<const VectorXd>(a.data(), static_cast<Eigen::Index>(a.shape(0))); }
@@ -29,72 +31,77 @@ void need(const char* what, size_t got, size_t want) {
     throw std::invalid_argument(std::string(what) + ": " + std::to_string(got) + " entries, expected " + std::to_string(want));
 }
 
-pinocchio::SE3 se3(const In2& X) {
+Eigen::Matrix4d pose(const In2& X) {
   if (X.shape(0) != 4 || X.shape(1) != 4) throw std::invalid_argument("a pose: a 4 x 4 homogeneous matrix");
-  const Eigen::Matrix4d T = mat(X);
-  return pinocchio::SE3(Mat3(T.topLeftCorner<3, 3>()), Vec3(T.topRightCorner<3, 1>()));
+  return mat(X);
 }
 
-// The law of core.control.ImpedanceControlLaw.step for one sample. Returns the orientation error's
-// angle (rad; 0 without an orientation), or NaN when the measured q gives no pose (a workspace
-// error, which the Python law then names).
-double step(Law& L, const In& state_in, bool started, const In& q, const In& x_d, const In& q_dot, const In& x_d_dot,
-            Out state_out, Out diag, Out tau_out) {
+// The law of core.control.ImpedanceControlLaw.step for one sample, on raw buffers (sizes checked by
+// the callers). Returns the orientation error's angle (rad; 0 without an orientation), or NaN when
+// the measured q gives no pose (a workspace error, which the Python law then names).
+}  // namespace
+
+double step_raw(Law& L, const double* state_in, bool started, const double* q, const double* x_d, const double* q_dot,
+                const double* x_d_dot, double* f_out, double* d, double* tau_out) {
   Kinematics& kin = *L.kin;
   const int ne = L.task.num_e, nx = L.task.num_x, nq = kin.num_q, nf = L.filter->state_size();
+  double *xd_s = d, *x = d + nx, *e = d + 2 * nx, *e_dot = e + ne, *e_frac = e_dot + ne, *q_used = e_frac + ne,
+         *tau = q_used + nq;
+  std::copy(x_d, x_d + nx, xd_s);
+  std::copy(q, q + nq, q_used);
+  if (!kin.forward(q, x)) return std::numeric_limits<double>::quiet_NaN();
+  L.task.error(x_d, x, e);
+  if (started) {
+    const double* e_previous = state_in + nf;
+    L.filter->step(state_in, e, f_out, e_frac);
+    for (int i = 0; i < ne; ++i) e_dot[i] = (e[i] - e_previous[i]) / L.Ts;
+  } else {
+    L.f0.resize(nf);
+    L.filter->initial_state(e, L.f0.data());
+    L.filter->step(L.f0.data(), e, f_out, e_frac);
+    for (int i = 0; i < ne; ++i) e_dot[i] = 0.0;
+  }
+  std::copy(e, e + ne, f_out + nf);
+  kin.jacobian(q, x, L.J);
+  if (L.measured_velocity) {  // x_d_dot - the twist from q_dot
+    Map<const VectorXd> qd(q_dot, nq);
+    if (kin.parallel)
+      L.twist = L.J.partialPivLu().solve(qd);
+    else
+      L.twist = L.J * qd;
+    for (int i = 0; i < ne; ++i) e_dot[i] = x_d_dot[i] - L.twist(i);
+  }
+  Map<VectorXd> ev(e, ne), edv(e_dot, ne), efv(e_frac, ne);
+  L.wrench = L.K_eff * ev + L.D * edv;  // impedance_wrench: eqs. 6, 10, 24
+  if (L.use_hd) L.wrench += L.HD * efv;
+  if (!kin.gravity_effort(q, x, L.tau_g.data())) return std::numeric_limits<double>::quiet_NaN();
+  Map<VectorXd> tv(tau, nq);
+  if (kin.parallel)
+    tv = L.J.transpose().partialPivLu().solve(L.wrench) + L.tau_g;  // parallel_joint_effort: eqs. 6, 10, 24
+  else
+    tv = L.J.transpose() * L.wrench + L.tau_g;  // serial_joint_effort: eqs. 13, 14
+  if (kin.needs_joint_velocity) kin.add_nullspace(q, L.J, q_dot, tau);
+  std::copy(tau, tau + nq, tau_out);
+  if (L.task.kind != Task::pose) return 0.0;
+  const double a = Map<Vec3>(e).norm();
+  return L.task.orientation == 1 ? 2.0 * std::asin(std::min(a, 1.0)) : a;
+}
+
+namespace {
+
+double step(Law& L, const In& state_in, bool started, const In& q, const In& x_d, const In& q_dot, const In& x_d_dot,
+            Out state_out, Out diag, Out tau_out) {
+  const int ne = L.task.num_e, nx = L.task.num_x, nq = L.kin->num_q, nf = L.filter->state_size();
   need("state", state_in.shape(0), nf + ne);
   need("state_out", state_out.shape(0), nf + ne);
   need("q", q.shape(0), nq);
   need("x_d", x_d.shape(0), nx);
   need("diagnostics", diag.shape(0), 2 * nx + 3 * ne + 2 * nq);
   need("tau", tau_out.shape(0), nq);
-  double* d = diag.data();
-  double *xd_s = d, *x = d + nx, *e = d + 2 * nx, *e_dot = e + ne, *e_frac = e_dot + ne, *q_used = e_frac + ne,
-         *tau = q_used + nq;
-  std::copy(x_d.data(), x_d.data() + nx, xd_s);
-  std::copy(q.data(), q.data() + nq, q_used);
-  if (!kin.forward(q.data(), x)) return std::numeric_limits<double>::quiet_NaN();
-  L.task.error(x_d.data(), x, e);
-  double* f_out = state_out.data();
-  if (started) {
-    const double* e_previous = state_in.data() + nf;
-    L.filter->step(state_in.data(), e, f_out, e_frac);
-    for (int i = 0; i < ne; ++i) e_dot[i] = (e[i] - e_previous[i]) / L.Ts;
-  } else {
-    std::vector<double> f0(nf);
-    L.filter->initial_state(e, f0.data());
-    L.filter->step(f0.data(), e, f_out, e_frac);
-    for (int i = 0; i < ne; ++i) e_dot[i] = 0.0;
-  }
-  std::copy(e, e + ne, f_out + nf);
-  kin.jacobian(q.data(), x, L.J);
-  if (L.measured_velocity) {  // x_d_dot - the twist from q_dot
-    need("q_dot", q_dot.shape(0), nq);
-    need("x_d_dot", x_d_dot.shape(0), ne);
-    Map<const VectorXd> qd(q_dot.data(), nq);
-    if (kin.parallel)
-      L.twist = L.J.partialPivLu().solve(qd);
-    else
-      L.twist = L.J * qd;
-    for (int i = 0; i < ne; ++i) e_dot[i] = x_d_dot.data()[i] - L.twist(i);
-  }
-  Map<VectorXd> ev(e, ne), edv(e_dot, ne), efv(e_frac, ne);
-  L.wrench = L.K_eff * ev + L.D * edv;  // impedance_wrench: eqs. 6, 10, 24
-  if (L.use_hd) L.wrench += L.HD * efv;
-  if (!kin.gravity_effort(q.data(), x, L.tau_g.data())) return std::numeric_limits<double>::quiet_NaN();
-  Map<VectorXd> tv(tau, nq);
-  if (kin.parallel)
-    tv = L.J.transpose().partialPivLu().solve(L.wrench) + L.tau_g;  // parallel_joint_effort: eqs. 6, 10, 24
-  else
-    tv = L.J.transpose() * L.wrench + L.tau_g;  // serial_joint_effort: eqs. 13, 14
-  if (kin.needs_joint_velocity) {
-    need("q_dot", q_dot.shape(0), nq);
-    kin.add_nullspace(q.data(), L.J, q_dot.data(), tau);
-  }
-  std::copy(tau, tau + nq, tau_out.data());
-  if (L.task.kind != Task::pose) return 0.0;
-  const double a = Map<Vec3>(e).norm();
-  return L.task.orientation == 1 ? 2.0 * std::asin(std::min(a, 1.0)) : a;
+  if (L.measured_velocity || L.kin->needs_joint_velocity) need("q_dot", q_dot.shape(0), nq);
+  if (L.measured_velocity) need("x_d_dot", x_d_dot.shape(0), ne);
+  return step_raw(L, state_in.data(), started, q.data(), x_d.data(), q_dot.data(), x_d_dot.data(), state_out.data(), diag.data(),
+                  tau_out.data());
 }
 
 void resize(Law& L) {
@@ -106,6 +113,9 @@ void resize(Law& L) {
 }
 
 }  // namespace
+}  // namespace kdhd
+
+using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 NB_MODULE(_laws, m) {
   m.doc() = "The impedance laws of kdhd_drake compiled (C++17, Eigen, Pinocchio): one call per sample.";
@@ -173,47 +183,79 @@ NB_MODULE(_laws, m) {
       // frame at q = 0), then bodies on joints (inertia about the body's origin, in its frame).
       .def("set_serial", [](Law& L, bool gravity, int nullspace, const In& K_n, const In& D_n, double damping_eps,
                             double damping_max) {
-        auto k = std::make_unique<SerialArm>();
-        k->task = L.task, k->gravity = gravity, k->nullspace = nullspace;
-        k->K_n = vec(K_n), k->D_n = vec(D_n), k->damping.eps = damping_eps, k->damping.max = damping_max;
-        k->model.gravity.linear(Vec3(0, 0, -9.81));
-        L.kin = std::move(k);
+        L.kin = make_serial_arm(L.task, gravity, nullspace, vec(K_n), vec(D_n), damping_eps, damping_max);
       })
       .def("add_joint", [](Law& L, int parent, int kind, const In& axis, const In2& X_parent_joint, const std::string& name,
                            double armature) {
-        auto& m = dynamic_cast<SerialArm&>(*L.kin).model;
-        const Vec3 a = Map<const Vec3>(axis.data());
-        pinocchio::JointIndex j;
-        if (kind == 0)
-          j = m.addJoint(parent, pinocchio::JointModelRevoluteUnaligned(a), se3(X_parent_joint), name);
-        else
-          j = m.addJoint(parent, pinocchio::JointModelPrismaticUnaligned(a), se3(X_parent_joint), name);
-        m.armature[m.idx_vs[j]] = armature;
-        return static_cast<int>(j);
+        return serial_add_joint(*L.kin, parent, kind, Map<const Vec3>(axis.data()), pose(X_parent_joint), name, armature);
       })
       .def("add_body", [](Law& L, int joint, double mass, const In& com, const In2& I_com, const In2& X_joint_body) {
-        auto& m = dynamic_cast<SerialArm&>(*L.kin).model;
-        m.appendBodyToJoint(joint, pinocchio::Inertia(mass, Map<const Vec3>(com.data()), Mat3(mat(I_com))), se3(X_joint_body));
+        serial_add_body(*L.kin, joint, mass, Map<const Vec3>(com.data()), Mat3(mat(I_com)), pose(X_joint_body));
       })
       .def("add_frame", [](Law& L, int joint, const In2& X_joint_frame, const std::string& name) {
-        auto& arm = dynamic_cast<SerialArm&>(*L.kin);
-        arm.frame = arm.model.addFrame(pinocchio::Frame(name, joint, 0, se3(X_joint_frame), pinocchio::OP_FRAME));
-        arm.finalize();
+        serial_add_frame(*L.kin, joint, pose(X_joint_frame), name);
         resize(L);
       })
-      .def("set_posture", [](Law& L, const In& q_n) {
-        auto& arm = dynamic_cast<SerialArm&>(*L.kin);
-        arm.q_n = vec(q_n), arm.has_posture = q_n.shape(0) > 0;
+      .def("set_posture", [](Law& L, const In& q_n) { serial_set_posture(*L.kin, vec(q_n)); })
+      .def("mass_matrix", [](Law& L, const In& q) {  // M(q), for the tests against Drake's and Pinocchio's
+        const MatrixXd M = serial_mass_matrix(*L.kin, vec(q));
+        return std::vector<double>(M.data(), M.data() + M.size());
       })
-      .def("mass_matrix", [](Law& L, const In& q) {  // M(q), for the tests against Drake's
-        auto& arm = dynamic_cast<SerialArm&>(*L.kin);
-        pinocchio::crba(arm.model, *arm.data, vec(q), pinocchio::Convention::WORLD);
-        MatrixXd M = arm.data->M;
-        M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-        arm.fresh = false;
-        std::vector<double> flat(M.data(), M.data() + M.size());
-        return flat;
+      .def("smallest_singular_value", [](Law& L, const In& q) {  // of J at q (the serial arms' health check)
+        need("q", q.shape(0), L.kin->num_q);
+        std::vector<double> x(L.task.num_x);
+        if (!L.kin->forward(q.data(), x.data())) return std::numeric_limits<double>::quiet_NaN();
+        MatrixXd J = L.J;
+        L.kin->jacobian(q.data(), x.data(), J);
+        Eigen::JacobiSVD<MatrixXd> svd(J);
+        return svd.singularValues()(svd.singularValues().size() - 1);
       })
-      .def("step", &step, nb::arg("state"), nb::arg("started"), nb::arg("q"), nb::arg("x_d"), nb::arg("q_dot"),
+      .def("step", &kdhd::step, nb::arg("state"), nb::arg("started"), nb::arg("q"), nb::arg("x_d"), nb::arg("q_dot"),
            nb::arg("x_d_dot"), nb::arg("state_out"), nb::arg("diagnostics"), nb::arg("tau"));
+
+  nb::class_<BusAnswerer>(m, "BusAnswerer")
+      .def("__init__", [](BusAnswerer* b, Law& law, size_t status_size, uint64_t status_fingerprint, size_t off_time, size_t off_q,
+                          size_t off_v, nb::bytes command, size_t off_command_utime, size_t off_torque, bool wall_clock_stamp,
+                          bool subtract_gravity, double Ts, const In2& reference, const In2& reference_dot, Out2 diag_log, Out2 tau_log,
+                          Out2 q_log, Out answered) {
+        new (b) BusAnswerer();
+        const int nq = law.kin->num_q, nx = law.task.num_x, ne = law.task.num_e;
+        b->law = &law;
+        b->status_size = status_size, b->status_fingerprint = status_fingerprint;
+        b->off_time = off_time, b->off_q = off_q, b->off_v = off_v;
+        const auto* c = reinterpret_cast<const uint8_t*>(command.c_str());
+        b->command.assign(c, c + command.size());
+        if (off_command_utime + 8 > command.size() || off_torque + 8 * nq > command.size())
+          throw std::invalid_argument("the command's offsets lie outside its template");
+        b->off_command_utime = off_command_utime, b->off_torque = off_torque;
+        b->wall_clock_stamp = wall_clock_stamp, b->subtract_gravity = subtract_gravity, b->Ts = Ts;
+        b->n = static_cast<long>(reference.shape(0));
+        if (static_cast<int>(reference.shape(1)) != nx) throw std::invalid_argument("reference: one pose per row");
+        b->reference = mat(reference);
+        if (reference_dot.shape(0) > 0) b->reference_dot = mat(reference_dot);
+        b->diag_size = 2 * nx + 3 * ne + 2 * nq;
+        need("diag_log rows", diag_log.shape(0), b->n);
+        need("diag_log columns", diag_log.shape(1), b->diag_size);
+        need("tau_log columns", tau_log.shape(1), nq);
+        need("q_log columns", q_log.shape(1), nq);
+        need("tau_log rows", tau_log.shape(0), b->n);
+        need("q_log rows", q_log.shape(0), b->n);
+        need("answered", answered.shape(0), b->n);
+        b->diag_log = diag_log.data(), b->tau_log = tau_log.data(), b->q_log = q_log.data(), b->answered = answered.data();
+        const int ns = law.filter->state_size() + ne;
+        b->state_a.setZero(ns), b->state_b.setZero(ns), b->q.setZero(nq), b->q_dot.setZero(nq), b->tau.setZero(nq);
+        b->diag.setZero(b->diag_size);
+      }, nb::keep_alive<1, 2>(), nb::keep_alive<1, 16>(), nb::keep_alive<1, 17>(), nb::keep_alive<1, 18>(), nb::keep_alive<1, 19>())
+      .def("answer", [](BusAnswerer& b, nb::bytes data) {
+        return b.answer(reinterpret_cast<const uint8_t*>(data.c_str()), data.size());
+      }, "A status's bytes: the sample k answered (the command ready), or REPEAT, OLDER, UNREADABLE, NO_POSE, BEYOND.")
+      .def("command", [](const BusAnswerer& b) { return nb::bytes(reinterpret_cast<const char*>(b.command.data()), b.command.size()); })
+      .def("restamp", &BusAnswerer::restamp)
+      .def_ro("k_done", &BusAnswerer::k_done)
+      .def_ro("sample_utime", &BusAnswerer::sample_utime);
+  m.attr("REPEAT") = static_cast<long>(kRepeat);
+  m.attr("OLDER") = static_cast<long>(kOlder);
+  m.attr("UNREADABLE") = static_cast<long>(kUnreadable);
+  m.attr("NO_POSE") = static_cast<long>(kNoPose);
+  m.attr("BEYOND") = static_cast<long>(kBeyond);
 }

@@ -101,6 +101,21 @@ def test_lockstep_over_lcm_equals_the_in_process_run(tmp_path, name):
         assert np.max(np.abs(fz - sig["Fc"][:, 2])) < 1e-3 * np.max(np.abs(sig["Fc"][:, 2]))
 
 
+@pytest.mark.parametrize("implementation", ["compiled", "python"])
+def test_both_controller_paths_answer_as_the_in_process_run(tmp_path, implementation):
+    """The compiled path (one compiled call per status) and the diagram path (the controller system
+    in a Drake diagram, the Python law): each equal to `kdhd-drake run` with the same law."""
+    scenario_file = tmp_path / "b.yaml"
+    text = (SCENARIOS / "case_b.yaml").read_text()
+    scenario_file.write_text(text.replace("\ncontroller:\n", f"\ncontroller:\n  implementation: {implementation}\n", 1))
+    _lockstep(tmp_path, scenario_file)
+    pos, eff, sig = _compare(tmp_path, scenario_file)
+    assert pos < 1e-12 and eff < 1e-12
+    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    assert ctrl["path"] == {"compiled": "compiled", "python": "diagram"}[implementation]
+    assert ctrl["samples"] == len(sig.t)
+
+
 def _robot_signals(tmp_path):
     """(t, the effort the plant was given, the plant's state) of the robot's log."""
     header, data = _csv(tmp_path / "robot" / "robot_signals.csv")

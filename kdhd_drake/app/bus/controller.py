@@ -51,6 +51,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
 
     r, msgs, driver = bus_setup(scenario, messages, channel_prefix=prefix, gravity_by=gravity_by)
     prefix, gravity_by = driver.channel_prefix, driver.gravity_by
+    if compiled_path(r):
+        return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s)
     bus = lcm_bus(lcm_url)
     internal = DrakeLcm("memq://")
     side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, bus, internal, prefix, msgs, gravity_by)
@@ -132,10 +134,126 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
     signals = side.signals(ctx)
     summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
-                   gravity_by=gravity_by)
+                   gravity_by=gravity_by, path="diagram")
     if out is not None:
         _write_controller_outputs(out, r, signals, summary)
     return signals, summary
+
+
+def compiled_path(r) -> bool:
+    """The scenario's controller answers on the compiled path (:func:`_run_compiled`): the compiled
+    law, with nothing of the controller system around it (no encoder, actuator limits or delays,
+    which the diagram path models)."""
+    c = r.scenario.controller
+    ideal = lambda part: part is None or part.ideal  # noqa: E731
+    return (c.implementation == "compiled" and ideal(r.encoder) and ideal(r.actuators) and not c.actuation_delay_samples
+            and not c.computation_delay)
+
+
+def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s):
+    """The real-time path: each status's bytes go to one compiled call (the answerer: it reads the
+    status, steps the compiled law at that sample with the reference's value there, logs the sample
+    and writes the command's bytes), and the command is published; nothing else happens between a
+    status and its command (no simulator, no decoding in Python). Every status that arrives is
+    queued and answered in order. Equal to the diagram path's controller, and so to the in-process
+    run, sample for sample."""
+    import kdhd_drake_native as native
+
+    from ...core.compiled import CompiledLaw
+    from ...scenario.diagram import split_diagnostics
+    from .messages import compiled_layout
+
+    kin = r.law.kinematics
+    nq, Ts, n = kin.num_q, r.Ts, r.n_samples
+    law = CompiledLaw(r.law)
+    law.start()
+    times = np.arange(n) * Ts
+    end = r.reference.end_time()
+    reference = np.ascontiguousarray([r.reference.value(min(t, end)).ravel() for t in times])
+    reference_dot = (np.ascontiguousarray([r.reference_dot.value(min(t, end)).ravel() for t in times])
+                     if r.law.derivative == "measured_velocity" else np.zeros((0, kin.num_e)))
+    diag_log = np.zeros((n, law.diagnostics_size))
+    tau_log, q_log, answered = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros(n)
+    lay = compiled_layout(msgs, nq)
+    answerer = native.BusAnswerer(
+        law.native, lay["status_size"], lay["status_fingerprint"], lay["off_time"], lay["off_q"], lay["off_v"], lay["command"],
+        lay["off_command_utime"], lay["off_torque"], msgs.wall_clock_commands and not lockstep, gravity_by == "robot", Ts,
+        reference, reference_dot, diag_log, tau_log, q_log, answered)
+    bus = lcm_bus(lcm_url)
+    pending = []
+    bus.Subscribe(status_channel(prefix), pending.append)
+    channel = command_channel(prefix)
+    log = BridgeLog()
+    k_first = None
+    t_wall0 = last = time.perf_counter()
+
+    def answer(data):
+        """Answer one status; its sample k (or a negative code)."""
+        nonlocal k_first
+        k = answerer.answer(data)
+        if k >= 0 or k == native.REPEAT:  # a new sample, or a repeated status (its command was lost): the command
+            if k == native.REPEAT:
+                answerer.restamp()
+            bus.Publish(channel, answerer.command())
+        if k >= 0:
+            log.samples += 1
+            if k_first is None:
+                k_first = k
+                if k > 0:
+                    log.events.append((k * Ts, "started mid-run: the history starts from this sample"))
+            if progress and k % 200 == 0:
+                print(f"controller: t = {k * Ts:.3f} s", flush=True)
+        elif k == native.UNREADABLE:
+            log.events.append((max(answerer.k_done, 0) * Ts, "a status it cannot read (another size or type): ignored"))
+        elif k == native.NO_POSE:
+            q = msgs.measured(msgs.status_type.decode(data))[0]
+            log.events.append((max(answerer.k_done, 0) * Ts, f"the joint positions {np.round(q, 6).tolist()} give no pose: stopped"))
+            raise _Stop
+        return k
+
+    try:
+        while answerer.k_done < n - 1 and not (until_s is not None and answerer.k_done * Ts >= until_s - 1e-9):
+            bus.HandleSubscriptions(10)
+            if not pending:
+                if time.perf_counter() - last > status_timeout_s:
+                    log.events.append((max(answerer.k_done, 0) * Ts, f"no status for {status_timeout_s:g} s: stopped"))
+                    break
+                continue
+            last = time.perf_counter()
+            batch, pending[:] = list(pending), []
+            for data in batch:
+                t0 = time.perf_counter()
+                answer(data)
+                log.latency_s.append(time.perf_counter() - t0)  # the controller's own share: the call and the publish
+                if until_s is not None and answerer.k_done * Ts >= until_s - 1e-9:
+                    break
+        # The last command may be lost like any other: answer the robot's repeats of the last status
+        # until it has gone quiet for a while.
+        quiet_until = time.perf_counter() + 0.3
+        while answerer.k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
+            pending.clear()
+            bus.HandleSubscriptions(10)
+            for data in list(pending):
+                if answer(data) == native.REPEAT:
+                    quiet_until = time.perf_counter() + 0.3
+    except _Stop:
+        pass
+    k_done = answerer.k_done
+    log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
+    rows = np.arange(k_first or 0, k_done + 1)
+    for k in rows[1:]:  # a sample no status reached holds the one before (as a logger of the held state)
+        if not answered[k]:
+            diag_log[k], tau_log[k], q_log[k] = diag_log[k - 1], tau_log[k - 1], q_log[k - 1]
+    signals = {"t": times[rows], "q": q_log[rows], "tau": tau_log[rows], **split_diagnostics(diag_log[rows], kin)}
+    summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
+                   gravity_by=gravity_by, path="compiled")
+    if out is not None:
+        _write_controller_outputs(out, r, signals, summary)
+    return signals, summary
+
+
+class _Stop(Exception):
+    """The compiled path stops (a status whose q gives no pose)."""
 
 
 def _write_controller_outputs(out, r, signals, summary):

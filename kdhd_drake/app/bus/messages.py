@@ -11,6 +11,28 @@ import numpy as np
 from ...core.errors import ConfigError
 from .transport import utime_check, utime_of, wall_utime
 
+_LCM_SIZES = {"int8_t": 1, "int16_t": 2, "int32_t": 4, "int64_t": 8, "float": 4, "double": 8, "boolean": 1, "byte": 1}
+
+
+def field_offsets(lcm_type, counts: dict) -> tuple[dict, int]:
+    """({field: byte offset}, encoded size) of an LCM message of ``lcm_type`` whose arrays have the
+    lengths ``counts`` gives (by the field that sizes them): its fields in order after the 8-byte
+    fingerprint, big-endian, as LCM's encoding lays them (scalars and arrays of fixed-size types)."""
+    offsets, at = {}, 8
+    for name, kind, dims in zip(lcm_type.__slots__, lcm_type.__typenames__, lcm_type.__dimensions__):
+        if kind not in _LCM_SIZES:
+            raise ValueError(f"{lcm_type.__name__}.{name}: a {kind} has no fixed size")
+        length = 1
+        for d in dims or ():
+            length *= counts[d] if isinstance(d, str) else int(d)
+        offsets[name] = at
+        at += _LCM_SIZES[kind] * length
+    return offsets, at
+
+
+def fingerprint(lcm_type) -> int:
+    return int.from_bytes(lcm_type._get_packed_fingerprint(), "big")
+
 
 class IiwaMessages:
     """``lcmt_iiwa_status`` / ``lcmt_iiwa_command`` in torque-only mode, through Drake's iiwa systems
@@ -19,6 +41,11 @@ class IiwaMessages:
 
     name = "iiwa"
     wall_clock_commands = False  # real time: a command's utime is the status's it answers
+    # The fields the compiled answer reads and writes (kdhd_drake.app.bus.controller): the sample's
+    # utime, q and q_dot of a status; a command's utime and torques.
+    status_fields = ("utime", "joint_position_measured", "joint_velocity_estimated")
+    status_counts = ("num_joints",)
+    command_fields = ("utime", "joint_torque")
 
     def __init__(self):
         from drake import lcmt_iiwa_command, lcmt_iiwa_status
@@ -122,6 +149,9 @@ class PandaMessages:
 
     name = "panda"
     wall_clock_commands = True  # real time: a command's utime is the wall clock when it was sent
+    status_fields = ("robot_utime", "joint_position", "joint_velocity")
+    status_counts = ("num_joints",)
+    command_fields = ("utime", "joint_torque")
     COMMAND_EXPIRY_US = 100_000  # the driver's --expire_sec default, 0.1 s
 
     def __init__(self):
@@ -201,6 +231,22 @@ class PandaMessages:
         m = self.command_type.decode(data)
         m.utime = wall_utime()
         return m.encode()
+
+
+def compiled_layout(msgs, nq: int) -> dict:
+    """What the compiled answer needs to read a status and write a command of ``msgs`` for ``nq``
+    joints: the status's size and fingerprint and the offsets of its fields, a command template
+    (a zero command) and the offsets of its utime and torques."""
+    st, st_size = field_offsets(msgs.status_type, {c: nq for c in msgs.status_counts})
+    template = msgs.zero_command(nq, 0)
+    counts = {name: getattr(template, name) for name, kind in zip(template.__slots__, template.__typenames__)
+              if kind in ("int32_t", "int16_t", "int8_t") and isinstance(getattr(template, name), int)}
+    cmd, cmd_size = field_offsets(msgs.command_type, counts)
+    data = template.encode()
+    assert len(data) == cmd_size, (len(data), cmd_size)
+    t, q, v = msgs.status_fields
+    return {"status_size": st_size, "status_fingerprint": fingerprint(msgs.status_type), "off_time": st[t], "off_q": st[q],
+            "off_v": st[v], "command": data, "off_command_utime": cmd[msgs.command_fields[0]], "off_torque": cmd[msgs.command_fields[1]]}
 
 
 MESSAGES = {"IiwaDriver": IiwaMessages, "PandaDriver": PandaMessages}  # the message set of each driver variant

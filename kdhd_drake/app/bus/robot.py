@@ -205,7 +205,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                         newest, last_valid_k = cmd.utime, k
                         if not safe:
                             forward(data)
-                    time.sleep(0.0001)
+                    if utime in answered:  # (until this status's command is in, poll without sleeping: its arrival is its latency)
+                        time.sleep(0.0001)
                 if j < steps:
                     sim.AdvanceTo(t + j * h - before)
         if progress and k % 200 == 0:
