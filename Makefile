@@ -1,4 +1,5 @@
-# Two commands do everything on a fresh machine (see README "Quick start"):
+# Two commands do everything on a fresh machine (see README "Quick start"; a C++17 compiler, for the
+# compiled laws, is the one prerequisite beyond Python and make):
 #   make reproduce   create .venv, install, reproduce the paper into results/
 #   make test        create .venv, install with the test extras, run the whole suite
 # and one to get the environment only:
@@ -13,7 +14,7 @@ OUT ?= results
 
 # Every dependency at the tested version of constraints.txt (the README's numbers come from it);
 # pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
-$(BIN)/.installed: pyproject.toml constraints.txt
+$(BIN)/.installed: pyproject.toml constraints.txt native/pyproject.toml native/CMakeLists.txt $(wildcard native/src/* native/kdhd_drake_native/*.py)
 	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
 	@if [ -x $(BIN)/python ] && ! $(BIN)/python -c 'import sys; sys.exit(sys.version_info < (3, 12))'; then \
 		echo "$(VENV) has a Python older than 3.12: making it anew with $(PYTHON)"; rm -rf $(VENV); fi
@@ -27,7 +28,7 @@ $(BIN)/.installed: pyproject.toml constraints.txt
 # The compiled laws (native/: C++17, Eigen, Pinocchio's headers, nanobind), built with the pinned
 # build requirements of native/pyproject.toml (about 3 minutes); they need a C++17 compiler.
 CXX_CHECK := printf 'int main() { if constexpr (sizeof(int) > 0) return 0; }' | $${CXX:-c++} -std=c++17 -x c++ - -o /dev/null
-native: pyproject.toml native/pyproject.toml native/CMakeLists.txt $(wildcard native/src/*)
+native:
 	@$(CXX_CHECK) 2>/dev/null || { echo "error: the compiled laws need a C++17 compiler (g++ >= 9 or clang >= 10) as c++ or \$$CXX;" \
 		"on Debian or Ubuntu: sudo apt install g++ cmake ninja-build" >&2; exit 1; }
 	@echo "building the compiled laws (kdhd_drake_native: C++17, Eigen, Pinocchio, nanobind; a few minutes) ..."

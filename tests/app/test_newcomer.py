@@ -93,3 +93,17 @@ def test_a_run_plot_has_no_empty_panel(tmp_path):
         plotting.save_figure = real_save
     # Six task coordinates beside seven joints: 6 + 7 panels drawn, the seventh row's left one hidden.
     assert sum(seen["visible"]) == 13 and sum(seen["hidden"]) == 1
+
+
+def test_without_a_cpp17_compiler_make_says_what_to_install():
+    import shutil
+    import subprocess
+
+    from conftest import ROOT
+
+    if shutil.which("make") is None:
+        pytest.skip("no make")
+    run = subprocess.run(["make", "-s", "native", "CXX=/nonexistent/c++", "BIN=/nonexistent"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=60)
+    assert run.returncode != 0
+    assert "C++17 compiler" in run.stderr and "apt install g++" in run.stderr, run.stderr

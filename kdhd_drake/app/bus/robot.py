@@ -205,8 +205,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                         newest, last_valid_k = cmd.utime, k
                         if not safe:
                             forward(data)
-                    if utime in answered:  # (until this status's command is in, poll without sleeping: its arrival is its latency)
-                        time.sleep(0.0001)
+                    time.sleep(0.00002)  # (the polling's granularity is part of the latency the robot measures)
                 if j < steps:
                     sim.AdvanceTo(t + j * h - before)
         if progress and k % 200 == 0:
