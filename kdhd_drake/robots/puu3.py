@@ -149,6 +149,12 @@ def platform_inertia(handles: Puu3Handles, x_W, eps: float = 1e-6) -> np.ndarray
     return V.T @ handles.plant.CalcMassMatrix(ctx) @ V
 
 
+try:
+    from kdhd_drake_native import puu3_closure as _compiled_closure
+except ImportError:  # (the compiled laws not built: the same in NumPy)
+    _compiled_closure = None
+
+
 def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, float, float]:
     """(platform origin x_W [m], largest loop-closure error [m], platform rotation angle [rad]).
 
@@ -158,13 +164,16 @@ def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, flo
     is checked too (it must be exact).
     """
     plant = handles.plant
-    W = plant.world_frame()
     L = PERPENDICULARITY_ARM
     p_leg, p_plat = handles.closure_points
-    X_P = plant.EvalBodyPoseInWorld(plant_context, handles.platform)
-    R_P, o_P = X_P.rotation().matrix(), X_P.translation()
+    X_P, *X_legs = [plant.EvalBodyPoseInWorld(plant_context, body).GetAsMatrix34() for body in (handles.platform, *handles.legs)]
+    o_P = X_P[:, 3].copy()
+    if _compiled_closure is not None:  # (the same arithmetic, compiled: the health check runs every 25 ms)
+        worst, angle = _compiled_closure(X_P, np.vstack(X_legs), p_leg, p_plat, L)
+        return o_P, worst, angle
+    R_P = X_P[:, :3]
     on_platform = o_P[:, None] + R_P @ p_plat
-    on_legs = np.hstack([plant.CalcPointsPositions(plant_context, leg.body_frame(), p_leg, W) for leg in handles.legs])
+    on_legs = np.hstack([X[:, :3] @ p_leg + X[:, 3:] for X in X_legs])
     dist = np.sqrt(np.sum((on_legs - on_platform) ** 2, axis=0))  # columns: A_i, then A_i + L(b_i | t_i)
     worst = max(float(np.max(dist[0::2])), float(np.max(np.abs(dist[1::2] - math.sqrt(2) * L))))
     skew = 0.5 * np.array([R_P[2, 1] - R_P[1, 2], R_P[0, 2] - R_P[2, 0], R_P[1, 0] - R_P[0, 1]])

@@ -213,6 +213,26 @@ NB_MODULE(_laws, m) {
       .def("step", &kdhd::step, nb::arg("state"), nb::arg("started"), nb::arg("q"), nb::arg("x_d"), nb::arg("q_dot"),
            nb::arg("x_d_dot"), nb::arg("state_out"), nb::arg("diagnostics"), nb::arg("tau"));
 
+  // robots.puu3.closure_errors' arithmetic on the bodies' poses (3 x 4 each: the platform, then the
+  // three legs): (largest closure error [m], platform rotation angle [rad]).
+  m.def("puu3_closure", [](const In2& X_P, const In2& X_legs, const In2& p_leg, const In2& p_plat, double L) {
+    need("X_P rows", X_P.shape(0), 3);
+    need("X_legs rows", X_legs.shape(0), 9);
+    const Eigen::Matrix<double, 3, 4, Eigen::RowMajor> P = Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(X_P.data());
+    const RowMatrixXd legs = mat(X_legs), pl = mat(p_leg), pp = mat(p_plat);  // 9 x 4, 3 x 2, 3 x 6
+    double worst = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 2; ++c) {
+        const Vec3 on_leg = legs.block<3, 3>(3 * i, 0) * pl.col(c) + legs.block<3, 1>(3 * i, 3);
+        const Vec3 on_platform = P.block<3, 1>(0, 3) + P.block<3, 3>(0, 0) * pp.col(2 * i + c);
+        const double dist = (on_leg - on_platform).norm();
+        worst = std::max(worst, c == 0 ? dist : std::abs(dist - std::sqrt(2.0) * L));
+      }
+    const Vec3 skew = 0.5 * Vec3(P(2, 1) - P(1, 2), P(0, 2) - P(2, 0), P(1, 0) - P(0, 1));
+    const double angle = std::atan2(skew.norm(), (P(0, 0) + P(1, 1) + P(2, 2) - 1.0) / 2.0);
+    return nb::make_tuple(worst, angle);
+  });
+
   nb::class_<BusAnswerer>(m, "BusAnswerer")
       .def("__init__", [](BusAnswerer* b, Law& law, size_t status_size, uint64_t status_fingerprint, size_t off_time, size_t off_q,
                           size_t off_v, nb::bytes command, size_t off_command_utime, size_t off_torque, bool wall_clock_stamp,

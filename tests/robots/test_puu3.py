@@ -134,3 +134,29 @@ def test_kinetic_energy_matches_closed_form(leg):
         v = rng.normal(size=3) * 0.3
         set_platform_position(robot, ctx, x, v)
         assert robot.plant.CalcKineticEnergy(ctx) == pytest.approx(_closed_form_kinetic_energy(x, v, leg), rel=1e-6)
+
+
+def test_the_compiled_closure_check_is_the_numpy_one(monkeypatch):
+    """The health check's closure measure, compiled (kdhd_drake_native.puu3_closure), against its
+    NumPy specification, at consistent states and at states whose loops are opened by hand."""
+    pytest.importorskip("kdhd_drake_native")
+    from pydrake.systems.framework import DiagramBuilder
+
+    from kdhd_drake.robots import puu3
+
+    h = puu3.add_3puu(DiagramBuilder())
+    ctx = h.plant.CreateDefaultContext()
+    rng = np.random.default_rng(2)
+    for x in ([0.0, 0.0, -0.35], [0.03, -0.02, -0.4], [-0.05, 0.04, -0.3]):
+        puu3.set_platform_position(h, ctx, x)
+        q = h.plant.GetPositions(ctx)
+        for opened in (0.0, 1e-3):
+            h.plant.SetPositions(ctx, q + opened * rng.standard_normal(q.size))
+            compiled = puu3.closure_errors(h, ctx)
+            monkeypatch.setattr(puu3, "_compiled_closure", None)
+            spec = puu3.closure_errors(h, ctx)
+            monkeypatch.undo()
+            np.testing.assert_array_equal(compiled[0], spec[0])
+            assert compiled[1] == pytest.approx(spec[1], rel=1e-12, abs=1e-16)
+            assert compiled[2] == pytest.approx(spec[2], rel=1e-12, abs=1e-16)
+            assert (spec[1] > 1e-5) == (opened > 0)

@@ -154,3 +154,42 @@ def test_missing_compiled_laws_say_how_to_get_them(monkeypatch):
     with pytest.raises(ConfigError, match=r"controller\.implementation.*make install.*C\+\+17.*implementation: python"):
         resolve(load_scenario(SCENARIOS / "case_a.yaml"))
     resolve(with_changes(load_scenario(SCENARIOS / "case_a.yaml"), {"controller.implementation": "python"}))
+
+
+# Where a scenario's plant amplifies round-off of the effort (SAP's iterations end at its tolerance,
+# so a last-bit change of the effort can change a step's iteration count): the Python law against
+# itself under another OpenBLAS kernel (OPENBLAS_CORETYPE=Sandybridge) differs by as much, measured:
+# case_b 7.2e-7, case_c 7.4e-6, contact_press 1.0e-7 (the compiled law: 7.2e-7, 5.7e-6, 1.0e-7).
+PLANT_ROUND_OFF = {"case_b": 2e-6, "case_c": 2e-5, "contact_press": 1e-6}
+
+
+def _aligned(x_py, x_c, task):
+    """A full pose's quaternion is its orientation up to sign (at w = 0 either sign is right): the
+    compiled quaternions turned to the Python ones' hemisphere."""
+    if not task.full_pose:
+        return x_c
+    flip = np.sum(x_py[:, :4] * x_c[:, :4], axis=1) < 0
+    out = x_c.copy()
+    out[flip, :4] *= -1
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.yaml")))
+def test_every_shipped_scenario_runs_the_same_on_both_laws(name):
+    from kdhd_drake.scenario.run import simulate
+
+    s = load_scenario(SCENARIOS / f"{name}.yaml")
+    py = simulate(with_changes(s, {"controller.implementation": "python"}))
+    c = simulate(with_changes(s, {"controller.implementation": "compiled"}))
+    task = py.resolved.law.kinematics.task
+    worst = {}
+    for key in py.data:
+        a, b = np.asarray(py.data[key]), np.asarray(c.data[key])
+        if a.dtype.kind != "f" or not np.any(a):
+            continue
+        if key in ("x", "xd"):
+            b = _aligned(a, b, task)
+        worst[key] = float(np.max(np.abs(a - b)) / np.max(np.abs(a)))
+    worst["plant_state"] = float(np.max(np.abs(py.plant_state - c.plant_state)) / np.max(np.abs(py.plant_state)))
+    assert max(worst.values()) < PLANT_ROUND_OFF.get(name, 1e-9), worst
