@@ -226,6 +226,60 @@ def test_bad_messages_are_counted_and_never_applied(tmp_path):
         assert any(reason in k for k in rejected), (reason, rejected)
 
 
+def test_a_bad_message_just_before_and_after_each_good_one_loses_nothing(tmp_path):
+    """A relay written from the message definitions alone (DrakeLcm, lcmt_iiwa_*): the controller
+    speaks on GOOD_*, the relay hands each status on and sends each of its commands to the robot
+    back to back between two bad ones (a wrong size before, a NaN after). In lock-step every good
+    command is applied (the run equals the in-process one, no deadline missed) and every bad one is
+    counted, one for one."""
+    from drake import lcmt_iiwa_command
+    from pydrake.lcm import DrakeLcm
+
+    url = _url()
+    stop, sent = threading.Event(), {"before": 0, "after": 0}
+
+    def relay():
+        lcm = DrakeLcm(url)
+        lcm.Subscribe("KDHD_STATUS", lambda d: lcm.Publish("GOOD_STATUS", d))
+
+        def on_command(d):
+            before, after = lcmt_iiwa_command.decode(d), lcmt_iiwa_command.decode(d)
+            before.num_torques, before.joint_torque = 2, before.joint_torque[:2]
+            after.joint_torque = [float("nan")] + list(after.joint_torque[1:])
+            lcm.Publish("KDHD_COMMAND", before.encode())
+            lcm.Publish("KDHD_COMMAND", d)
+            lcm.Publish("KDHD_COMMAND", after.encode())
+            sent["before"] += 1
+            sent["after"] += 1
+
+        lcm.Subscribe("GOOD_COMMAND", on_command)
+        while not stop.is_set():
+            lcm.HandleSubscriptions(2)
+
+    t = threading.Thread(target=relay, daemon=True)
+    t.start()
+    try:
+        robot = _start(["robot", str(SCENARIOS / "case_b.yaml"), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot")],
+                       tmp_path / "r.log")
+        time.sleep(0.3)
+        ctrl = subprocess.run(EXE + ["controller", str(SCENARIOS / "case_b.yaml"), "--lockstep", "--lcm", url, "--channel-prefix",
+                                     "GOOD", "--out", str(tmp_path / "ctrl")], capture_output=True, text=True, timeout=300)
+        assert ctrl.returncode == 0, ctrl.stderr
+        assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
+    finally:
+        stop.set()
+        t.join(timeout=5)
+    pos, eff, sig = _compare(tmp_path, SCENARIOS / "case_b.yaml")
+    assert pos < 1e-12 and eff < 1e-12
+    log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    assert log["missed_deadlines"] == 0 and log["samples"] == len(sig.t)
+    rejected = log["rejected"]
+    assert rejected.pop("wrong size (2 torques for 3 joints)") == sent["before"] >= len(sig.t)
+    assert rejected.pop("a torque that is not finite") == sent["after"]
+    # (the relay's own traffic is on the bus too; a repeated status's second answer, on a loaded machine)
+    assert set(rejected) <= {"stale utime", "unknown channel GOOD_STATUS", "unknown channel GOOD_COMMAND"}, rejected
+
+
 GARBAGE = 77.0  # a vandal's torque: applied, it would throw the robot off its track
 
 

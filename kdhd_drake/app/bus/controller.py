@@ -55,7 +55,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s)
     bus = lcm_bus(lcm_url)
     internal = DrakeLcm("memq://")
-    side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, bus, internal, prefix, msgs, gravity_by)
+    statuses = DrakeLcm("memq://")  # (Drake's subscriber system reads a DrakeLcm: each status is handed on to it)
+    side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, statuses, internal, prefix, msgs, gravity_by)
     Ts, n = r.Ts, r.n_samples
     sim = Simulator(side.diagram)
     ctx = sim.get_mutable_context()
@@ -66,6 +67,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         q, q_dot = msgs.measured(msg)
         times.append(msg.utime)
         newest.update(utime=msgs.sample_utime(msg), q=q, q_dot=q_dot)
+        statuses.Publish(status_channel(prefix), data)
+        statuses.HandleSubscriptions(0)
 
     def on_command(data):
         last_command[:] = [data]

@@ -86,9 +86,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             log.reject(f"unknown channel {channel}", t_now[0])
 
     t_now = [0.0]
-    # DrakeLcm queues one message per subscription between two HandleSubscriptions and drops what
-    # comes while it is full: the commands get a subscription of their own, so that no other
-    # traffic (the robot's own status, looped back; other channels) can push one out.
+    # Every message is queued until handled (LcmBus), each command with its arrival time.
     bus.Subscribe(command_channel(prefix), lambda data: inbox.append((time.perf_counter(), data)))
     bus.SubscribeAllChannels(on_other)
     internal.Subscribe(status_channel(prefix), lambda data: outbox.append(data))
@@ -199,13 +197,13 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                 step_deadline = t_wall0 + t + j * h
                 if time.perf_counter() > step_deadline:
                     log.overruns += 1
-                while time.perf_counter() < step_deadline:
-                    bus.HandleSubscriptions(0)
+                while (now := time.perf_counter()) < step_deadline:
+                    if bus.wait(step_deadline - now):  # (woken as a message comes: its arrival is its time)
+                        bus.HandleSubscriptions(0)
                     for _, cmd, data in checked_commands(None, newest):
                         newest, last_valid_k = cmd.utime, k
                         if not safe:
                             forward(data)
-                    time.sleep(0.00002)  # (the polling's granularity is part of the latency the robot measures)
                 if j < steps:
                     sim.AdvanceTo(t + j * h - before)
         if progress and k % 200 == 0:

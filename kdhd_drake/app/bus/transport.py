@@ -13,13 +13,61 @@ from ...core.errors import ConfigError
 DEFAULT_LCM_URL = "udpm://239.241.129.92:20185?ttl=0"  # UDP multicast that stays on this machine (ttl = 0)
 
 
-def lcm_bus(url: str):
-    """A DrakeLcm on ``url``; multicast must keep ttl = 0 unless the user says otherwise."""
-    from pydrake.lcm import DrakeLcm
+class LcmBus:
+    """The programs' bus on LCM's own Python binding (``lcm``): every message a subscription
+    receives is queued until it is handled (DrakeLcm keeps one per subscription between two
+    ``HandleSubscriptions`` and drops the rest, so that of two commands back to back only the first
+    was seen), handled in the order it came; and :meth:`wait` blocks on the socket for a message or
+    a deadline, to the microsecond (DrakeLcm's timeouts are whole milliseconds). DrakeLcm's method
+    names, so that a program reads the same."""
 
+    def __init__(self, url: str):
+        import lcm
+
+        self._lcm = lcm.LCM(url)
+        self._subscriptions = []
+        self._url = url
+
+    def get_lcm_url(self) -> str:
+        return self._url
+
+    def Publish(self, channel: str, data: bytes) -> None:
+        self._lcm.publish(channel, data)
+
+    def _keep(self, subscription):
+        subscription.set_queue_capacity(0)  # (no limit: a program handles its queue every period)
+        self._subscriptions.append(subscription)
+
+    def Subscribe(self, channel: str, handler) -> None:
+        """``handler(data)`` for each message on ``channel`` (a regular expression, as LCM's)."""
+        self._keep(self._lcm.subscribe(channel, lambda _channel, data: handler(data)))
+
+    def SubscribeAllChannels(self, handler) -> None:
+        """``handler(channel, data)`` for each message on any channel."""
+        self._keep(self._lcm.subscribe(".*", handler))
+
+    def HandleSubscriptions(self, timeout_millis: int) -> int:
+        """Handle every message waiting (the first waited for up to ``timeout_millis``); how many."""
+        n = 0
+        if self._lcm.handle_timeout(int(timeout_millis)) > 0:
+            n = 1
+            while self._lcm.handle_timeout(0) > 0:
+                n += 1
+        return n
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until a message can be read or ``timeout_s`` has passed (select on the socket);
+        True if one can."""
+        import select
+
+        return bool(select.select([self._lcm.fileno()], [], [], max(0.0, timeout_s))[0])
+
+
+def lcm_bus(url: str) -> LcmBus:
+    """The bus on ``url`` (:class:`LcmBus`); multicast must keep ttl = 0 unless the user says otherwise."""
     if not isinstance(url, str) or not url or "://" not in url:
         raise ConfigError("--lcm", url, "an LCM URL, e.g. udpm://239.241.129.92:20185?ttl=0 or memq://")
-    return DrakeLcm(url)
+    return LcmBus(url)
 
 
 @dataclass
