@@ -40,7 +40,10 @@ inline void write_double(uint8_t* p, double d) {
 }
 
 // What answer() returns besides a sample index k >= 0.
-enum Answer : long { kRepeat = -1, kOlder = -2, kUnreadable = -3, kNoPose = -4, kBeyond = -5 };
+// The controller's time is the robot's clock relative to the first status answered: sample k is
+// the status whose clock reads k Ts after that one's. A clock that goes back, or jumps ahead by
+// more than max_gap samples, is a fault (CLOCK_BACK, CLOCK_JUMP), not a silent re-time.
+enum Answer : long { kRepeat = -1, kUnreadable = -3, kNoPose = -4, kBeyond = -5, kClockBack = -6, kClockJump = -7 };
 
 struct BusAnswerer {
   Law* law = nullptr;
@@ -63,14 +66,17 @@ struct BusAnswerer {
   bool started = false;
   long k_done = -1;
   int64_t sample_utime = 0;  // of the newest status answered
+  int64_t utime0 = 0;        // of the first
+  long max_gap = 200;        // samples
 
   long answer(const uint8_t* data, size_t size) {
     if (size != status_size || read_be64(data) != status_fingerprint) return kUnreadable;
     const int64_t utime = static_cast<int64_t>(read_be64(data + off_time));
-    const long k = std::lround(static_cast<double>(utime) * 1e-6 / Ts);
+    const long k = started ? std::lround(static_cast<double>(utime - utime0) * 1e-6 / Ts) : 0;
     if (started && k == k_done) return kRepeat;
-    if (started && k < k_done) return kOlder;
-    if (k >= n || k < 0) return kBeyond;
+    if (started && k < k_done) return kClockBack;
+    if (k >= n) return kBeyond;
+    if (started && k - k_done > max_gap) return kClockJump;
     const int nq = law->kin->num_q;
     for (int i = 0; i < nq; ++i) {
       q(i) = read_double(data + off_q + 8 * i);
@@ -81,6 +87,7 @@ struct BusAnswerer {
                                   state_b.data(), diag.data(), tau.data());
     if (angle != angle) return kNoPose;
     state_a.swap(state_b);
+    if (!started) utime0 = utime;
     started = true;
     k_done = k;
     sample_utime = utime;

@@ -268,13 +268,16 @@ NB_MODULE(_laws, m) {
       }, nb::keep_alive<1, 2>(), nb::keep_alive<1, 16>(), nb::keep_alive<1, 17>(), nb::keep_alive<1, 18>(), nb::keep_alive<1, 19>())
       .def("answer", [](BusAnswerer& b, nb::bytes data) {
         return b.answer(reinterpret_cast<const uint8_t*>(data.c_str()), data.size());
-      }, "A status's bytes: the sample k answered (the command ready), or REPEAT, OLDER, UNREADABLE, NO_POSE, BEYOND.")
+      }, "A status's bytes: the sample k answered (the command ready), or REPEAT, UNREADABLE, NO_POSE, BEYOND, CLOCK_BACK, CLOCK_JUMP.")
       .def("command", [](const BusAnswerer& b) { return nb::bytes(reinterpret_cast<const char*>(b.command.data()), b.command.size()); })
       .def("restamp", &BusAnswerer::restamp)
       .def_ro("k_done", &BusAnswerer::k_done)
-      .def_ro("sample_utime", &BusAnswerer::sample_utime);
+      .def_ro("sample_utime", &BusAnswerer::sample_utime)
+      .def_ro("utime0", &BusAnswerer::utime0)
+      .def_rw("max_gap", &BusAnswerer::max_gap);
   m.attr("REPEAT") = static_cast<long>(kRepeat);
-  m.attr("OLDER") = static_cast<long>(kOlder);
+  m.attr("CLOCK_BACK") = static_cast<long>(kClockBack);
+  m.attr("CLOCK_JUMP") = static_cast<long>(kClockJump);
   m.attr("UNREADABLE") = static_cast<long>(kUnreadable);
   m.attr("NO_POSE") = static_cast<long>(kNoPose);
   m.attr("BEYOND") = static_cast<long>(kBeyond);

@@ -170,14 +170,17 @@ def test_watchdog_makes_the_robot_safe_and_a_restarted_controller_resumes(tmp_pa
     assert kinetic_energy(state[i0]) > 0.1  # (J: moving when the watchdog tripped)
     assert kinetic_energy(state[i1]) < 0.8 * kinetic_energy(state[i0])
     assert all(kinetic_energy(b) <= kinetic_energy(a) + 1e-9 for a, b in zip(state[i0:i1], state[i0 + 1:i1 + 1]))
-    # Control resumed, with the robot's normal damping back: from the ramp back on, the motion is the
-    # in-process run's (the difference from the interruption long decayed: within 2% of the error's peak).
+    # Control resumed, with the robot's normal damping back. The second controller's time is the
+    # robot's clock since its first status (as on a real robot, whose clock is its own): its run
+    # starts the scenario again from where the platform is, and once the start-up has decayed its
+    # motion is the in-process run's at the same time of its own (within 2% of the error's peak).
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
+    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    assert data[0, 0] == 0.0 and any("started at the robot's clock" in e["what"] for e in ctrl["events"])
     sig = simulate(load_scenario(s))
-    late = sig.t >= 3.5
     e = data[:, [header.index(f"e_{a}_m") for a in "xyz"]]
-    k0 = len(sig.t) - len(e)  # the second controller's rows are the last ones
-    np.testing.assert_allclose(e[late[k0:]], sig["e"][late], rtol=0, atol=0.02 * np.max(np.abs(sig["e"][late])))
+    late = (sig.t >= 3.5) & (sig.t <= data[-1, 0] + 1e-9)
+    np.testing.assert_allclose(e[late[:len(e)]], sig["e"][late], rtol=0, atol=0.02 * np.max(np.abs(sig["e"][sig.t >= 3.5])))
 
 
 def test_bad_messages_are_counted_and_never_applied(tmp_path):
@@ -481,3 +484,56 @@ def test_panda_commands_are_checked_as_the_franka_driver_checks_them():
     assert m.validate(live, 7, now_utime=now) is None
     live.utime = now - 150_000
     assert "0.1 s" in m.validate(live, 7, now_utime=now)
+
+
+@pytest.mark.parametrize("implementation", ["compiled", "python"])
+def test_a_robot_clock_an_hour_in_is_the_controllers_time_zero_and_a_clock_going_back_is_a_fault(tmp_path, implementation):
+    """A robot written from the message definitions alone (DrakeLcm, lcmt_panda_*), whose clock
+    reads an hour since power-on, as a Franka's does: the controller answers every status, each
+    command the Python law's at that sample of its own time (the arm held at its start, the
+    reference moving); then the robot's clock goes back, and the controller stops on a named fault."""
+    from drake import lcmt_panda_command, lcmt_panda_status
+    from pydrake.lcm import DrakeLcm
+
+    from kdhd_drake.scenario.resolve import resolve
+
+    url = _url()
+    scenario_file = tmp_path / "arm.yaml"
+    scenario_file.write_text((SCENARIOS / "arm_reorient.yaml").read_text().replace(
+        "\ncontroller:\n", f"\ncontroller:\n  implementation: {implementation}\n", 1))
+    r = resolve(load_scenario(scenario_file))
+    q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
+    hour, n = 3600 * 10**6, 40
+    lcm, commands = DrakeLcm(url), {}
+    lcm.Subscribe("PANDA_COMMAND", lambda d: commands.setdefault(lcmt_panda_command.decode(d).utime,
+                                                                   lcmt_panda_command.decode(d).joint_torque))
+
+    def status(robot_utime):
+        m = lcmt_panda_status()
+        m.utime, m.num_joints, m.robot_utime = robot_utime, 7, robot_utime
+        for name in ("joint_velocity", "joint_position_desired", "joint_velocity_desired", "joint_acceleration_desired",
+                     "joint_torque", "joint_torque_desired", "joint_torque_external"):
+            setattr(m, name, [0.0] * 7)
+        m.joint_position = list(q)
+        return m.encode()
+
+    ctrl = _start(["controller", str(scenario_file), "--lockstep", "--lcm", url, "--out", str(tmp_path / "ctrl")], tmp_path / "c.log")
+    try:
+        for k in range(n):
+            utime = hour + k * 5000
+            deadline = time.monotonic() + 60
+            while utime not in commands:
+                assert time.monotonic() < deadline, (tmp_path / "c.log").read_text()
+                lcm.Publish("PANDA_STATUS", status(utime))
+                lcm.HandleSubscriptions(20)
+        lcm.Publish("PANDA_STATUS", status(hour + (n - 5) * 5000))  # the clock goes back
+        assert ctrl.wait(timeout=60) == 0, (tmp_path / "c.log").read_text()
+    finally:
+        if ctrl.poll() is None:
+            ctrl.kill()
+    state = None
+    for k in range(n):
+        state, out = r.law.step(state, k > 0, q, r.reference.value(k * r.Ts).ravel(), np.zeros(7))
+        np.testing.assert_allclose(commands[hour + k * 5000], out.tau, rtol=1e-9, atol=1e-9)
+    events = [e["what"] for e in json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]["events"]]
+    assert any("fault: the robot's clock went back" in e for e in events), events

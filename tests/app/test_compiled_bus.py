@@ -61,12 +61,29 @@ def test_the_compiled_answer_is_the_python_law_at_the_statuses_state():
         assert cmd.utime == k * 5000 and cmd.num_joint_torque == 7 and cmd.control_mode_expected == PandaMessages().torque_mode
         np.testing.assert_array_equal(q_log[k], q)
         assert answered[k] == 1
-    # A repeated status, an older one, one of another joint count, and one past the run's end.
+    # A repeated status, one of another joint count, one past the run's end, a clock that goes back
+    # and one that jumps ahead by more than the largest gap: none answered.
     assert a.answer(_panda_status(q, v, robot_utime=4 * 5000)) == native.REPEAT
-    assert a.answer(_panda_status(q, v, robot_utime=2 * 5000)) == native.OLDER
     assert a.answer(_panda_status(q[:6], v[:6], robot_utime=5 * 5000, n=6)) == native.UNREADABLE
     assert a.answer(_panda_status(q, v, robot_utime=r.n_samples * 5000)) == native.BEYOND
-    assert a.k_done == 4
+    assert a.answer(_panda_status(q, v, robot_utime=2 * 5000)) == native.CLOCK_BACK
+    a.max_gap = 10
+    assert a.answer(_panda_status(q, v, robot_utime=(4 + 11) * 5000)) == native.CLOCK_JUMP
+    assert a.answer(_panda_status(q, v, robot_utime=(4 + 10) * 5000)) == 14
+    assert a.k_done == 14
+
+
+def test_the_controllers_time_is_the_robots_clock_since_its_first_status():
+    """A Franka sends its own time since power-on: an hour in, the first status is sample 0."""
+    from kdhd_drake.app.bus.messages import PandaMessages
+
+    r = resolve(load_scenario(SCENARIOS / "arm_reorient.yaml"))
+    a, (_, _, _, answered) = _answerer(r, PandaMessages())
+    q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
+    hour = 3600 * 10**6
+    for k in range(3):
+        assert a.answer(_panda_status(q, np.zeros(7), robot_utime=hour + k * 5000)) == k
+    assert a.utime0 == hour and list(np.flatnonzero(answered)) == [0, 1, 2]
 
 
 def test_gravity_by_robot_leaves_the_models_gravity_out_of_the_command():

@@ -8,7 +8,7 @@ import numpy as np
 
 from .messages import bus_setup
 from .robot import with_gravity
-from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, status_channel
+from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, status_channel, utime_of
 
 
 def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controller"):
@@ -82,33 +82,37 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
             publisher.ForcedPublish(publisher.GetMyContextFromRoot(ctx))
             internal.HandleSubscriptions(0)
         if last_command:
-            bus.Publish(command_channel(prefix), msgs.stamp_command(last_command[0], lockstep))
+            bus.Publish(command_channel(prefix), msgs.stamp_command(last_command[0], lockstep, newest["utime"]))
 
     log = BridgeLog()
-    initialized, k_done = False, -1
+    initialized, k_done, utime0 = False, -1, None
     eps = 1e-6 * Ts
     t_wall0 = last = time.perf_counter()
     while k_done < n - 1 and not (until_s is not None and k_done * Ts >= until_s - 1e-9):
         bus.HandleSubscriptions(10)
         if not times:
-            if time.perf_counter() - last > status_timeout_s:
-                log.events.append((max(k_done, 0) * Ts, f"no status for {status_timeout_s:g} s: stopped"))
+            quiet = status_timeout_s if k_done < 0 else QUIET_S
+            if time.perf_counter() - last > quiet:
+                log.events.append((max(k_done, 0) * Ts, f"no status for {quiet:g} s: stopped"))
                 break
             continue
         last = time.perf_counter()
-        k = int(round(newest["utime"] * 1e-6 / Ts))  # the newest status (the subscriber holds the newest too)
+        if utime0 is None:
+            utime0 = newest["utime"]
+        # The controller's time: the robot's clock since its first status (the subscriber holds the newest too).
+        k = int(round((newest["utime"] - utime0) * 1e-6 / Ts))
         times.clear()
         if k == k_done:  # a repeated status: its command was lost, send it again
             publish(again=True)
             continue
-        if k < k_done:
-            continue
-        if not initialized:  # a first status, maybe mid-run: start there, the history as at a first sample
-            ctx.SetTime(k * Ts - 2 * eps)
+        if initialized and (k < k_done or k - k_done > max(1, round(MAX_CLOCK_GAP_S / Ts))):
+            log.events.append((k_done * Ts, clock_fault(k < k_done, utime0 + utime_of(k_done * Ts), newest["utime"])))
+            break
+        if not initialized:  # the first status: the controller's time 0, the history as at a first sample
+            ctx.SetTime(-2 * eps)
             sim.Initialize()
             initialized = True
-            if k > 0:
-                log.events.append((k * Ts, "started mid-run: the history starts from this sample"))
+            log.events.append((0.0, f"started at the robot's clock {utime0 * 1e-6:.6f} s: the controller's time 0"))
         # The subscriber takes the newest status in (an update at the next step), then the
         # controller samples at t_k.
         for attempt in range(1, 50):
@@ -130,7 +134,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     while k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
         times.clear()
         bus.HandleSubscriptions(10)
-        if times and int(round(newest["utime"] * 1e-6 / Ts)) == k_done:
+        if times and int(round((newest["utime"] - utime0) * 1e-6 / Ts)) == k_done:
             publish(again=True)
             quiet_until = time.perf_counter() + 0.3
     sim.AdvanceTo(max(k_done, 0) * Ts + Ts + eps)  # so that the last sample is logged (a logger sees sample k at t_(k+1))
@@ -141,6 +145,17 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     if out is not None:
         _write_controller_outputs(out, r, signals, summary)
     return signals, summary
+
+
+MAX_CLOCK_GAP_S = 1.0  # a robot clock that jumps further ahead between two statuses is a fault
+QUIET_S = 2.0  # once started, a robot that sends no status for this long has stopped
+
+
+def clock_fault(back: bool, utime_before: int, utime: int) -> str:
+    """The event of a robot clock that went back or jumped ahead (a named fault: the controller stops)."""
+    what = "went back" if back else f"jumped ahead by more than {MAX_CLOCK_GAP_S:g} s"
+    return (f"fault: the robot's clock {what} (from {utime_before * 1e-6:.6f} s to {utime * 1e-6:.6f} s): stopped, "
+            "the controller's time is the robot's since its first status")
 
 
 def compiled_path(r) -> bool:
@@ -182,6 +197,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
         law.native, lay["status_size"], lay["status_fingerprint"], lay["off_time"], lay["off_q"], lay["off_v"], lay["command"],
         lay["off_command_utime"], lay["off_torque"], msgs.wall_clock_commands and not lockstep, gravity_by == "robot", Ts,
         reference, reference_dot, diag_log, tau_log, q_log, answered)
+    answerer.max_gap = max(1, int(round(MAX_CLOCK_GAP_S / Ts)))
     bus = lcm_bus(lcm_url)
     pending = []
     bus.Subscribe(status_channel(prefix), pending.append)
@@ -202,12 +218,15 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
             log.samples += 1
             if k_first is None:
                 k_first = k
-                if k > 0:
-                    log.events.append((k * Ts, "started mid-run: the history starts from this sample"))
+                log.events.append((0.0, f"started at the robot's clock {answerer.utime0 * 1e-6:.6f} s: the controller's time 0"))
             if progress and k % 200 == 0:
                 print(f"controller: t = {k * Ts:.3f} s", flush=True)
         elif k == native.UNREADABLE:
             log.events.append((max(answerer.k_done, 0) * Ts, "a status it cannot read (another size or type): ignored"))
+        elif k in (native.CLOCK_BACK, native.CLOCK_JUMP):
+            utime = msgs.sample_utime(msgs.status_type.decode(data))
+            log.events.append((answerer.k_done * Ts, clock_fault(k == native.CLOCK_BACK, answerer.sample_utime, utime)))
+            raise _Stop
         elif k == native.NO_POSE:
             q = msgs.measured(msgs.status_type.decode(data))[0]
             log.events.append((max(answerer.k_done, 0) * Ts, f"the joint positions {np.round(q, 6).tolist()} give no pose: stopped"))
@@ -218,8 +237,9 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
         while answerer.k_done < n - 1 and not (until_s is not None and answerer.k_done * Ts >= until_s - 1e-9):
             bus.HandleSubscriptions(10)
             if not pending:
-                if time.perf_counter() - last > status_timeout_s:
-                    log.events.append((max(answerer.k_done, 0) * Ts, f"no status for {status_timeout_s:g} s: stopped"))
+                quiet = status_timeout_s if answerer.k_done < 0 else QUIET_S
+                if time.perf_counter() - last > quiet:
+                    log.events.append((max(answerer.k_done, 0) * Ts, f"no status for {quiet:g} s: stopped"))
                     break
                 continue
             last = time.perf_counter()

@@ -134,8 +134,8 @@ class IiwaMessages:
         builder.Connect(stamp.get_output_port(), sender.GetInputPort("time"))
         builder.Connect(sender.get_output_port(), publisher.get_input_port())
 
-    def stamp_command(self, data, lockstep):
-        return data
+    def stamp_command(self, data, lockstep, sample_utime):
+        return data  # (its utime is the status's it answers already)
 
 
 class PandaMessages:
@@ -225,11 +225,11 @@ class PandaMessages:
         builder.Connect(torque_port, sender.GetInputPort("torque"))
         builder.Connect(sender.get_output_port(), publisher.get_input_port())
 
-    def stamp_command(self, data, lockstep):
-        if lockstep:
-            return data
+    def stamp_command(self, data, lockstep, sample_utime):
+        """In lock-step the robot's clock of the status it answers (``sample_utime``: the
+        controller's own time starts at its first status), in real time the wall clock."""
         m = self.command_type.decode(data)
-        m.utime = wall_utime()
+        m.utime = sample_utime if lockstep else wall_utime()
         return m.encode()
 
 
