@@ -408,9 +408,32 @@ def test_a_real_time_run_tracks_as_run_does_and_refuses_and_counts_what_is_stale
 
 def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(tmp_path):
     """lcmt_panda_status / lcmt_panda_command in torque mode (Drake's Panda systems, the driver's
-    PANDA_* channels): the same signals as `kdhd-drake run`."""
+    PANDA_* channels): the same signals as `kdhd-drake run`; the statuses, read by a listener from
+    the message definitions, say what the driver's say: torque mode, libfranka's kMove (2) while
+    commanded, and the measured command success rate (1 over the last 100 cycles of a clean run)."""
+    from drake import lcmt_panda_status
+    from pydrake.lcm import DrakeLcm
+
     scenario_file = SCENARIOS / "arm_reorient.yaml"
-    _lockstep(tmp_path, scenario_file)
+    url, stop, seen = _url(), threading.Event(), []
+
+    def listen():
+        lcm = DrakeLcm(url)
+        lcm.Subscribe("PANDA_STATUS", lambda d: seen.append(lcmt_panda_status.decode(d)))
+        while not stop.is_set():
+            lcm.HandleSubscriptions(5)
+
+    t = threading.Thread(target=listen, daemon=True)
+    t.start()
+    try:
+        _lockstep(tmp_path, scenario_file, url)
+    finally:
+        stop.set()
+        t.join(timeout=5)
+    late = [m for m in seen if m.robot_utime >= 1_000_000]
+    assert late and all(m.robot_mode == 2 and m.control_mode == lcmt_panda_status.CONTROL_MODE_TORQUE for m in late)
+    assert all(m.control_command_success_rate == 1.0 for m in late)
+    assert seen[0].robot_mode == 1  # (idle: no command yet)
     pos, eff, sig = _compare(tmp_path, scenario_file)
     assert pos < 1e-12 and eff < 1e-12
     robot = json.loads((tmp_path / "robot" / "robot_log.json").read_text())

@@ -97,8 +97,8 @@ class IiwaMessages:
         else:
             self._time_in.GetMutableData().set_value(value)
 
-    def stamp_status(self, data, utime_k, lockstep):
-        return data  # (its utime is t_k already)
+    def stamp_status(self, data, utime_k, lockstep, robot_mode=None, success_rate=None):
+        return data  # (its utime is t_k already; the iiwa's status has no mode or rate)
 
     def sample_utime(self, status):
         return status.utime
@@ -136,6 +136,10 @@ class IiwaMessages:
 
     def stamp_command(self, data, lockstep, sample_utime):
         return data  # (its utime is the status's it answers already)
+
+
+# libfranka's franka::RobotMode, in its order (the driver sends it as a number).
+ROBOT_MODES = {"other": 0, "idle": 1, "move": 2, "guiding": 3, "reflex": 4, "user_stopped": 5, "automatic_error_recovery": 6}
 
 
 class PandaMessages:
@@ -194,11 +198,19 @@ class PandaMessages:
     def set_status_time(self, diagram, ctx, t):
         pass  # (stamped in stamp_status)
 
-    def stamp_status(self, data, utime_k, lockstep):
+    def stamp_status(self, data, utime_k, lockstep, robot_mode=None, success_rate=None):
+        """The driver's stamps: ``utime`` (t_k in lock-step, the wall clock in real time),
+        ``robot_utime`` the robot's clock, the control mode it runs, and where given its
+        ``robot_mode`` (libfranka's franka::RobotMode as a number: :data:`ROBOT_MODES`) and the
+        measured ``control_command_success_rate`` (valid commands over the last 100 cycles)."""
         m = self.status_type.decode(data)
         m.utime = utime_k if lockstep else wall_utime()
         m.robot_utime = utime_k
         m.control_mode = self.torque_mode
+        if robot_mode is not None:
+            m.robot_mode = ROBOT_MODES[robot_mode]
+        if success_rate is not None:
+            m.control_command_success_rate = float(success_rate)
         return m.encode()
 
     def sample_utime(self, status):

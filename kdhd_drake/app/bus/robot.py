@@ -3,6 +3,7 @@ commands checked, counted and applied; the watchdog; lock-step or the wall clock
 
 from __future__ import annotations
 
+import collections
 import time
 
 import numpy as np
@@ -100,6 +101,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         i = bisect.bisect_right(sent_wall, (cmd.utime, float("inf"))) - 1
         return sent_wall[i][1] if i >= 0 else None
     safe, last_valid_k, newest, started = False, -1, -1, False
+    recent = collections.deque(maxlen=100)  # a valid command in each of the last 100 cycles
 
     def checked_commands(expected_utime, newest_utime):
         """The commands waiting in the inbox that pass the checks, (arrival, message, bytes) each;
@@ -142,7 +144,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         status_pub.ForcedPublish(status_pub.GetMyContextFromRoot(ctx))
         internal.HandleSubscriptions(0)
         utime = utime_of(t)
-        status = msgs.stamp_status(outbox[-1], utime, lockstep)
+        mode = "idle" if not started else ("reflex" if safe else "move")
+        status = msgs.stamp_status(outbox[-1], utime, lockstep, mode, (sum(recent) / len(recent)) if recent else 0.0)
         outbox.clear()
         sent_at[utime] = time.perf_counter()
         if msgs.wall_clock_commands and not lockstep:
@@ -206,6 +209,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                             forward(data)
                 if j < steps:
                     sim.AdvanceTo(t + j * h - before)
+        if started:  # (the rate of valid commands over the last 100 cycles, as the Franka's)
+            recent.append(last_valid_k == k)
         if progress and k % 200 == 0:
             print(f"robot: t = {t:.3f} s{' (safe)' if safe else ''}", flush=True)
     sim.AdvanceTo(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
