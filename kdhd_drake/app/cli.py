@@ -113,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
         b.add_argument("--gravity-by", choices=("controller", "robot"), default=None,
                        help="who adds gravity compensation tau_g(q) (default: the scenario's driver.gravity_by, controller): the "
                             "controller, or the robot, as Franka's FCI does (then the command leaves it out; both sides must agree)")
+        b.add_argument("--record", default=None, metavar="FILE",
+                       help="write every message of the session on the bus to FILE, an LCM log (lcm-logger's format; "
+                            "`kdhd-drake replay FILE SCENARIO` replays it)")
         if name == "robot":
             b.add_argument("--command-timeout", type=_positive_int, default=None, metavar="SAMPLES",
                            help="samples without a valid command before the watchdog's safe behaviour (default: the scenario's "
@@ -123,6 +126,15 @@ def build_parser() -> argparse.ArgumentParser:
         else:
             b.add_argument("--until", type=float, default=None, metavar="SECONDS",
                            help="stop after answering the status of this time (as a crash would: for watchdog tests)")
+    rp = sub.add_parser("replay", help="a session recorded on the bus (--record) fed to the scenario's controller offline")
+    rp.add_argument("log", help="the LCM log (kdhd-drake robot/controller --record FILE, or lcm-logger's)")
+    rp.add_argument("scenario", help="the scenario YAML file the session ran")
+    rp.add_argument("--out", default=None, help="output folder: signals.csv, metrics.json, replay.json")
+    rp.add_argument("--real-time", action="store_true",
+                    help="the session ran in real time (commands stamped with the wall clock: their torques are not compared)")
+    rp.add_argument("--channel-prefix", default=None, help="as the session's (default: the scenario's driver)")
+    rp.add_argument("--messages", choices=("iiwa", "panda"), default=None, help="as the session's (default: the scenario's driver)")
+    rp.add_argument("--gravity-by", choices=("controller", "robot"), default=None, help="as the session's (default: the scenario's driver)")
     it = sub.add_parser("interactive", help="the scenario in real time in the browser: gains and target on sliders, push/reset/record/stop")
     it.add_argument("scenario", help="scenario YAML file")
     it.add_argument("--port", type=_positive_int, default=None, help="Meshcat's port on localhost (default: the first free from 7000)")
@@ -187,12 +199,27 @@ def main(argv=None) -> int:
             url = args.lcm or DEFAULT_LCM_URL
             if args.command == "robot":
                 summary = run_robot(scenario, url, args.lockstep, args.out, args.channel_prefix, args.command_timeout,
-                                    lockstep_wait_s=args.lockstep_wait, messages=args.messages, gravity_by=args.gravity_by)
+                                    lockstep_wait_s=args.lockstep_wait, messages=args.messages, gravity_by=args.gravity_by,
+                                    record=args.record)
             else:
                 summary = run_controller(scenario, url, args.lockstep, args.out, args.channel_prefix, until_s=args.until,
-                                         messages=args.messages, gravity_by=args.gravity_by)[1]
+                                         messages=args.messages, gravity_by=args.gravity_by, record=args.record)[1]
             print(f"{args.command}: {summary['samples']} samples, {summary['missed_deadlines']} missed deadlines, "
                   f"rejected {summary['rejected'] or 'none'}" + (f"; wrote {args.out}" if args.out else ""))
+        elif args.command == "replay":
+            from ..scenario.schema import load_scenario
+            from .bus.replay import replay
+
+            if args.out:
+                from .outputs import check_writable_dir
+
+                check_writable_dir(args.out)
+            summary = replay(args.log, load_scenario(args.scenario), args.out, lockstep=not args.real_time, messages=args.messages,
+                             prefix=args.channel_prefix, gravity_by=args.gravity_by)
+            print(f"replay: {summary['statuses']} statuses, {summary['samples']} samples; of {summary['compared']} recorded commands "
+                  f"compared, {summary['equal_bit_for_bit']} equal bit for bit" + (f"; wrote {args.out}" if args.out else ""))
+            if summary["compared"] != summary["equal_bit_for_bit"]:
+                return 1
         elif args.command == "interactive":
             import math
 

@@ -52,10 +52,10 @@ def _csv(path):
     return rows[0], np.array(rows[1:], dtype=float)
 
 
-def _lockstep(tmp_path, scenario_file, url=None, extra_controller=(), extra_both=()):
+def _lockstep(tmp_path, scenario_file, url=None, extra_controller=(), extra_both=(), extra_robot=()):
     url = url or _url()
-    robot = _start(["robot", str(scenario_file), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot"), *extra_both],
-                   tmp_path / "r.log")
+    robot = _start(["robot", str(scenario_file), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot"), *extra_both,
+                    *extra_robot], tmp_path / "r.log")
     time.sleep(0.3)
     ctrl = subprocess.run(EXE + ["controller", str(scenario_file), "--lockstep", "--lcm", url, "--out", str(tmp_path / "ctrl"),
                                  *extra_controller, *extra_both], capture_output=True, text=True, timeout=300)
@@ -560,3 +560,26 @@ def test_a_robot_clock_an_hour_in_is_the_controllers_time_zero_and_a_clock_going
         np.testing.assert_allclose(commands[hour + k * 5000], out.tau, rtol=1e-9, atol=1e-9)
     events = [e["what"] for e in json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]["events"]]
     assert any("fault: the robot's clock went back" in e for e in events), events
+
+
+@pytest.mark.parametrize("side", ["controller", "robot"])
+def test_a_recorded_lockstep_session_replays_to_the_bit(tmp_path, side):
+    """`--record FILE` on either program writes every message of the session to an LCM log (read
+    back here with LCM's own EventLog); `kdhd-drake replay FILE SCENARIO` gives every recorded
+    command again, byte for byte, and the controller's signals as in the session."""
+    import lcm
+
+    log = tmp_path / "session.lcmlog"
+    scenario_file = SCENARIOS / "arm_reorient.yaml"
+    _lockstep(tmp_path, scenario_file, extra_controller=("--record", str(log)) if side == "controller" else (),
+              extra_robot=("--record", str(log)) if side == "robot" else ())
+    channels = [e.channel for e in lcm.EventLog(str(log), "r")]
+    assert channels.count("PANDA_COMMAND") >= 1201 and channels.count("PANDA_STATUS") >= 1201
+    run = subprocess.run(EXE + ["replay", str(log), str(scenario_file), "--out", str(tmp_path / "replay")], capture_output=True,
+                         text=True, timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    summary = json.loads((tmp_path / "replay" / "replay.json").read_text())
+    assert summary["compared"] >= 1201 and summary["equal_bit_for_bit"] == summary["compared"]
+    header, replayed = _csv(tmp_path / "replay" / "signals.csv")
+    header2, session = _csv(tmp_path / "ctrl" / "signals.csv")
+    assert header == header2 and np.array_equal(replayed, session)

@@ -40,7 +40,7 @@ def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controll
 
 def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
                    status_timeout_s: float = 60.0, progress: bool = True, until_s: float | None = None,
-                   messages: str | None = None, gravity_by: str | None = None):
+                   messages: str | None = None, gravity_by: str | None = None, record=None):
     """``kdhd-drake controller``: the controller diagram on the bus, answering every status with a
     command; returns its logged signals (a dict of arrays by signal name) and its log summary.
     ``until_s``: stop (as a crash would) after answering the status of that time; the driver, and
@@ -52,8 +52,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     r, msgs, driver = bus_setup(scenario, messages, channel_prefix=prefix, gravity_by=gravity_by)
     prefix, gravity_by = driver.channel_prefix, driver.gravity_by
     if compiled_path(r):
-        return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s)
-    bus = lcm_bus(lcm_url)
+        return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record)
+    bus = lcm_bus(lcm_url, record)
     internal = DrakeLcm("memq://")
     statuses = DrakeLcm("memq://")  # (Drake's subscriber system reads a DrakeLcm: each status is handed on to it)
     side, receiver, publisher, (q_port, q_dot_port) = _controller_diagram(r, statuses, internal, prefix, msgs, gravity_by)
@@ -137,6 +137,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         if times and int(round((newest["utime"] - utime0) * 1e-6 / Ts)) == k_done:
             publish(again=True)
             quiet_until = time.perf_counter() + 0.3
+    bus.close()
     sim.AdvanceTo(max(k_done, 0) * Ts + Ts + eps)  # so that the last sample is logged (a logger sees sample k at t_(k+1))
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
     signals = side.signals(ctx)
@@ -168,17 +169,12 @@ def compiled_path(r) -> bool:
             and not c.computation_delay)
 
 
-def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s):
-    """The real-time path: each status's bytes go to one compiled call (the answerer: it reads the
-    status, steps the compiled law at that sample with the reference's value there, logs the sample
-    and writes the command's bytes), and the command is published; nothing else happens between a
-    status and its command (no simulator, no decoding in Python). Every status that arrives is
-    queued and answered in order. Equal to the diagram path's controller, and so to the in-process
-    run, sample for sample."""
+def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
+    """(answerer, CompiledLaw, logs (diagnostics, tau, q, answered)) of the compiled path for the
+    resolved scenario ``r`` and its message set: the program's and the replay's."""
     import kdhd_drake_native as native
 
     from ...core.compiled import CompiledLaw
-    from ...scenario.diagram import split_diagnostics
     from .messages import compiled_layout
 
     kin = r.law.kinematics
@@ -190,15 +186,41 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     reference = np.ascontiguousarray([r.reference.value(min(t, end)).ravel() for t in times])
     reference_dot = (np.ascontiguousarray([r.reference_dot.value(min(t, end)).ravel() for t in times])
                      if r.law.derivative == "measured_velocity" else np.zeros((0, kin.num_e)))
-    diag_log = np.zeros((n, law.diagnostics_size))
-    tau_log, q_log, answered = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros(n)
+    logs = (np.zeros((n, law.diagnostics_size)), np.zeros((n, nq)), np.zeros((n, nq)), np.zeros(n))
     lay = compiled_layout(msgs, nq)
     answerer = native.BusAnswerer(
         law.native, lay["status_size"], lay["status_fingerprint"], lay["off_time"], lay["off_q"], lay["off_v"], lay["command"],
         lay["off_command_utime"], lay["off_torque"], msgs.wall_clock_commands and not lockstep, gravity_by == "robot", Ts,
-        reference, reference_dot, diag_log, tau_log, q_log, answered)
+        reference, reference_dot, *logs)
     answerer.max_gap = max(1, int(round(MAX_CLOCK_GAP_S / Ts)))
-    bus = lcm_bus(lcm_url)
+    return answerer, law, logs
+
+
+def compiled_signals(r, logs, k_first, k_done) -> dict:
+    """The signals of the compiled path's logs, rows k_first..k_done (a sample no status reached
+    holds the one before, as a logger of the held state would)."""
+    from ...scenario.diagram import split_diagnostics
+
+    diag_log, tau_log, q_log, answered = logs
+    rows = np.arange(k_first or 0, k_done + 1)
+    for k in rows[1:]:
+        if not answered[k]:
+            diag_log[k], tau_log[k], q_log[k] = diag_log[k - 1], tau_log[k - 1], q_log[k - 1]
+    return {"t": rows * r.Ts, "q": q_log[rows], "tau": tau_log[rows], **split_diagnostics(diag_log[rows], r.law.kinematics)}
+
+
+def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record=None):
+    """The real-time path: each status's bytes go to one compiled call (the answerer: it reads the
+    status, steps the compiled law at that sample with the reference's value there, logs the sample
+    and writes the command's bytes), and the command is published; nothing else happens between a
+    status and its command (no simulator, no decoding in Python). Every status that arrives is
+    queued and answered in order. Equal to the diagram path's controller, and so to the in-process
+    run, sample for sample."""
+    import kdhd_drake_native as native
+
+    Ts, n = r.Ts, r.n_samples
+    answerer, law, logs = compiled_answerer(r, msgs, lockstep, gravity_by)
+    bus = lcm_bus(lcm_url, record)
     pending = []
     bus.Subscribe(status_channel(prefix), pending.append)
     channel = command_channel(prefix)
@@ -261,13 +283,10 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
                     quiet_until = time.perf_counter() + 0.3
     except _Stop:
         pass
+    bus.close()
     k_done = answerer.k_done
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
-    rows = np.arange(k_first or 0, k_done + 1)
-    for k in rows[1:]:  # a sample no status reached holds the one before (as a logger of the held state)
-        if not answered[k]:
-            diag_log[k], tau_log[k], q_log[k] = diag_log[k - 1], tau_log[k - 1], q_log[k - 1]
-    signals = {"t": times[rows], "q": q_log[rows], "tau": tau_log[rows], **split_diagnostics(diag_log[rows], kin)}
+    signals = compiled_signals(r, logs, k_first, k_done)
     summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
                    gravity_by=gravity_by, path="compiled")
     if out is not None:

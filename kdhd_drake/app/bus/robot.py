@@ -52,7 +52,7 @@ def with_gravity(builder, r, q_port, torque_port, sign):
 def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
               command_timeout_samples: int | None = None, safe_damping: float = 50.0, lockstep_wait_s: float | None = None,
               start_timeout_s: float = 60.0, progress: bool = True, messages: str | None = None,
-              gravity_by: str | None = None) -> dict:
+              gravity_by: str | None = None, record=None) -> dict:
     """``kdhd-drake robot``: the scenario's plant as hardware on the bus; returns the robot's log summary.
     The driver is the scenario's (:func:`~.messages.bus_setup`); ``messages`` (``iiwa`` or ``panda``),
     ``prefix``, ``command_timeout_samples``, ``lockstep_wait_s`` and ``gravity_by`` (``robot``: add
@@ -76,7 +76,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     r.robot.set_start(side.robot, plant_ctx, r.reference.value(0.0).ravel())
     actuated = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
     normal_damping = [j.GetDamping(plant_ctx) for j in actuated]
-    bus = lcm_bus(lcm_url)
+    bus = lcm_bus(lcm_url, record)
     inbox, outbox = [], []
     log = BridgeLog()
     answered = {}  # utime -> when its first valid command arrived
@@ -213,6 +213,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             recent.append(last_valid_k == k)
         if progress and k % 200 == 0:
             print(f"robot: t = {t:.3f} s{' (safe)' if safe else ''}", flush=True)
+    bus.close()
     sim.AdvanceTo(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, n * Ts
     if not lockstep:  # a deadline missed: the command for a status came later than one period after it, or never

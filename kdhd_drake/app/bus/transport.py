@@ -21,12 +21,22 @@ class LcmBus:
     a deadline, to the microsecond (DrakeLcm's timeouts are whole milliseconds). DrakeLcm's method
     names, so that a program reads the same."""
 
-    def __init__(self, url: str):
+    def __init__(self, url: str, record=None):
         import lcm
 
         self._lcm = lcm.LCM(url)
         self._subscriptions = []
         self._url = url
+        self._log = None
+        if record is not None:  # every message on the bus (the program's own too: multicast loops back), as lcm-logger writes them
+            self._log = lcm.EventLog(str(record), "w", overwrite=True)
+            self.SubscribeAllChannels(lambda channel, data: self._log.write_event(wall_utime(), channel, data))
+
+    def close(self) -> None:
+        """Close the recording, if any (what was handled is in it)."""
+        if self._log is not None:
+            self._log.close()
+            self._log = None
 
     def get_lcm_url(self) -> str:
         return self._url
@@ -63,11 +73,12 @@ class LcmBus:
         return bool(select.select([self._lcm.fileno()], [], [], max(0.0, timeout_s))[0])
 
 
-def lcm_bus(url: str) -> LcmBus:
-    """The bus on ``url`` (:class:`LcmBus`); multicast must keep ttl = 0 unless the user says otherwise."""
+def lcm_bus(url: str, record=None) -> LcmBus:
+    """The bus on ``url`` (:class:`LcmBus`), every message it handles written to the LCM log
+    ``record`` if given; multicast must keep ttl = 0 unless the user says otherwise."""
     if not isinstance(url, str) or not url or "://" not in url:
         raise ConfigError("--lcm", url, "an LCM URL, e.g. udpm://239.241.129.92:20185?ttl=0 or memq://")
-    return LcmBus(url)
+    return LcmBus(url, record)
 
 
 @dataclass
