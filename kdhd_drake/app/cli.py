@@ -111,8 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the driver's message types, over the scenario's driver: lcmt_panda_* (!PandaDriver, the default for "
                             "the Panda model) or lcmt_iiwa_* (!IiwaDriver, any joint count, the default otherwise)")
         b.add_argument("--gravity-by", choices=("controller", "robot"), default=None,
-                       help="who adds gravity compensation tau_g(q) (default: the scenario's driver.gravity_by, controller): the "
-                            "controller, or the robot, as Franka's FCI does (then the command leaves it out; both sides must agree)")
+                       help="who adds gravity compensation tau_g(q) (default: the scenario's driver.gravity_by, robot): the robot, "
+                            "as Franka's FCI and KUKA FRI's torque mode do (the command leaves it out), or the controller (the "
+                            "in-process run's arithmetic); both sides must agree")
         b.add_argument("--record", default=None, metavar="FILE",
                        help="write every message of the session on the bus to FILE, an LCM log (lcm-logger's format; "
                             "`kdhd-drake replay FILE SCENARIO` replays it)")

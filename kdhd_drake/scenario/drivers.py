@@ -17,9 +17,10 @@ class BusDriver:
     """What every driver has: its channels, who compensates gravity, the watchdog and lock-step waits."""
 
     channel_prefix: str = documented("KDHD", doc="The channels PREFIX_STATUS (robot to controller) and PREFIX_COMMAND (back).")
-    gravity_by: str = documented("controller", doc=(
-        "Who adds tau_g(q) to the effort: `controller` (in the command), or `robot` (the command leaves it out and the robot "
-        "adds it, as Franka's FCI and FRI's torque mode do); both programs must agree."))
+    gravity_by: str = documented("robot", doc=(
+        "Who adds tau_g(q) to the effort: `robot` (the default: the command leaves it out and the robot adds it, always, as "
+        "Franka's FCI and KUKA FRI's torque mode do, so that a zero command holds the arm), or `controller` (in the command: "
+        "the in-process run's arithmetic, for comparing with it); both programs must agree."))
     command_timeout_samples: int = documented(3, unit="samples", doc=(
         "Samples without a valid command before the robot's watchdog applies its safe behaviour."))
     lockstep_wait_s: float = documented(5.0, unit="s", doc=(

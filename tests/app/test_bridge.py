@@ -415,7 +415,7 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
     from pydrake.lcm import DrakeLcm
 
     scenario_file = SCENARIOS / "arm_reorient.yaml"
-    url, stop, seen = _url(), threading.Event(), []
+    url, stop, seen = _url(), threading.Event(), []  # (gravity by the controller: the in-process run's arithmetic)
 
     def listen():
         lcm = DrakeLcm(url)
@@ -426,7 +426,7 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
     t = threading.Thread(target=listen, daemon=True)
     t.start()
     try:
-        _lockstep(tmp_path, scenario_file, url)
+        _lockstep(tmp_path, scenario_file, url, extra_both=("--gravity-by", "controller"))
     finally:
         stop.set()
         t.join(timeout=5)
@@ -540,7 +540,8 @@ def test_a_robot_clock_an_hour_in_is_the_controllers_time_zero_and_a_clock_going
         m.joint_position = list(q)
         return m.encode()
 
-    ctrl = _start(["controller", str(scenario_file), "--lockstep", "--lcm", url, "--out", str(tmp_path / "ctrl")], tmp_path / "c.log")
+    ctrl = _start(["controller", str(scenario_file), "--lockstep", "--lcm", url, "--gravity-by", "controller", "--out",
+                   str(tmp_path / "ctrl")], tmp_path / "c.log")
     try:
         for k in range(n):
             utime = hour + k * 5000
@@ -583,3 +584,54 @@ def test_a_recorded_lockstep_session_replays_to_the_bit(tmp_path, side):
     header, replayed = _csv(tmp_path / "replay" / "signals.csv")
     header2, session = _csv(tmp_path / "ctrl" / "signals.csv")
     assert header == header2 and np.array_equal(replayed, session)
+
+
+def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_path):
+    """Real time, the controller stopped at 1 s as a crash would (no wrench on the arm): the robot
+    adds gravity, as FCI does (the default), so its safe state (zero command, joint damping) holds
+    the arm still: every joint drifts less than 1 mrad over the second after it settled, its clock
+    follows the wall's, it keeps publishing its status (every sample of the run) and says kReflex
+    (4) there."""
+    from drake import lcmt_panda_status
+    from pydrake.lcm import DrakeLcm
+
+    text = (SCENARIOS / "arm_pose_step.yaml").read_text()
+    for a, b in REAL_TIME["panda"][1].items():
+        text = text.replace(a, b)
+    s = tmp_path / "arm.yaml"
+    text = text.replace("force_W: [5.0, -5.0, 8.0]", "force_W: [0.0, 0.0, 0.0]").replace("torque_W: [0.5, -0.5, 0.3]",
+                                                                                         "torque_W: [0.0, 0.0, 0.0]")
+    s.write_text(text.replace("duration: 2.0", "duration: 3.0"))
+    url, stop, modes = _url(), threading.Event(), []
+
+    def listen():
+        lcm = DrakeLcm(url)
+        lcm.Subscribe("PANDA_STATUS", lambda d: modes.append((lcmt_panda_status.decode(d).robot_utime,
+                                                              lcmt_panda_status.decode(d).robot_mode)))
+        while not stop.is_set():
+            lcm.HandleSubscriptions(5)
+
+    t = threading.Thread(target=listen, daemon=True)
+    t.start()
+    try:
+        robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
+        time.sleep(0.3)
+        ctrl = subprocess.run(EXE + ["controller", str(s), "--lcm", url, "--until", "1.0"], capture_output=True, text=True,
+                              timeout=300)
+        assert ctrl.returncode == 0, ctrl.stderr
+        assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
+    finally:
+        stop.set()
+        t.join(timeout=5)
+    log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    assert log["gravity_by"] == "robot" and log["samples"] == 601
+    assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2)
+    t_safe = [e["t_s"] for e in log["events"] if e["what"].startswith("watchdog")][-1]  # (the last: after the kill)
+    assert 1.0 < t_safe < 1.2
+    header, data = _csv(tmp_path / "robot" / "robot_signals.csv")
+    q = data[:, [i for i, h in enumerate(header) if h.startswith("state_")][:7]]
+    held = (data[:, 0] >= t_safe + 0.3) & (data[:, 0] <= t_safe + 1.3)
+    assert held.sum() >= 150
+    drift = q[held].max(axis=0) - q[held].min(axis=0)
+    assert np.all(drift < 1e-3), drift
+    assert any(mode == 4 for utime, mode in modes if utime > (t_safe + 0.1) * 1e6)

@@ -126,6 +126,13 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             newest_utime = max(cmd.utime, newest_utime if newest_utime is not None else cmd.utime)
             yield arrived, cmd, data
 
+    def resume(t):
+        """A valid command in the safe state: the normal damping back, control resumed (not safe)."""
+        for j, c in zip(actuated, normal_damping):
+            j.SetDamping(plant_ctx, c)
+        log.events.append((t, "a valid command: control resumed"))
+        return False
+
     def forward(cmd_bytes):
         internal.Publish(command_channel(prefix), cmd_bytes)
         internal.HandleSubscriptions(0)
@@ -155,7 +162,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         # time, and UDP may lose a status or a command (the controller answers a repeat again).
         # Waiting: for the first command long; in lock-step for each command; in the safe state
         # briefly (a restarted controller answers the repeated status).
-        wait = start_timeout_s if not started else (lockstep_wait_s if lockstep and not safe else (0.05 if safe else 0.0))
+        # In real time the clock follows the wall's, safe or not: no wait (commands are taken as they come).
+        wait = start_timeout_s if not started else (lockstep_wait_s if lockstep and not safe else (0.05 if safe and lockstep else 0.0))
         deadline = time.perf_counter() + wait
         repeat_at = time.perf_counter() + 0.02
         got = None
@@ -174,10 +182,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             newest, last_valid_k = cmd.utime, k
             forward(data)
             if safe:
-                safe = False
-                for j, c in zip(actuated, normal_damping):
-                    j.SetDamping(plant_ctx, c)
-                log.events.append((t, "a valid command: control resumed"))
+                safe = resume(t)
         elif started and lockstep:
             log.missed_deadlines += 1
             if log.missed_deadlines <= 5:
@@ -205,8 +210,9 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                         bus.HandleSubscriptions(0)
                     for _, cmd, data in checked_commands(None, newest):
                         newest, last_valid_k = cmd.utime, k
-                        if not safe:
-                            forward(data)
+                        forward(data)
+                        if safe:  # (a valid command in the safe state: control resumes at the next step)
+                            safe = resume(t)
                 if j < steps:
                     sim.AdvanceTo(t + j * h - before)
         if started:  # (the rate of valid commands over the last 100 cycles, as the Franka's)
