@@ -635,3 +635,52 @@ def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_
     drift = q[held].max(axis=0) - q[held].min(axis=0)
     assert np.all(drift < 1e-3), drift
     assert any(mode == 4 for utime, mode in modes if utime > (t_safe + 0.1) * 1e6)
+
+
+def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_path):
+    """A controller written from the message definitions (DrakeLcm, lcmt_panda_*) asks 5000 N m of
+    joint 1 (the model's limit: 87 N m) for three samples: the robot applies 87 N m, counts the
+    three commands as saturated, and its status reports the 87 N m it applied, not 5000."""
+    from drake import lcmt_panda_command, lcmt_panda_status
+    from pydrake.lcm import DrakeLcm
+
+    s = tmp_path / "arm.yaml"
+    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.1\n")
+    url, stop, statuses = _url(), threading.Event(), []
+
+    def controller():
+        lcm = DrakeLcm(url)
+
+        def on_status(d):
+            m = lcmt_panda_status.decode(d)
+            statuses.append(m)
+            c = lcmt_panda_command()
+            c.utime, c.control_mode_expected = m.robot_utime, lcmt_panda_status.CONTROL_MODE_TORQUE
+            c.num_joint_position, c.joint_position, c.num_joint_velocity, c.joint_velocity = 0, [], 0, []
+            c.num_joint_torque, c.joint_torque = 7, [5000.0 if m.robot_utime < 15000 else 0.0] + [0.0] * 6
+            lcm.Publish("PANDA_COMMAND", c.encode())
+
+        lcm.Subscribe("PANDA_STATUS", on_status)
+        while not stop.is_set():
+            lcm.HandleSubscriptions(5)
+
+    t = threading.Thread(target=controller, daemon=True)
+    t.start()
+    try:
+        robot = _start(["robot", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
+        assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
+    finally:
+        stop.set()
+        t.join(timeout=5)
+    log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    assert log["saturated"] == 3 and not log["rejected"] and log["samples"] == 21
+    assert any("beyond the effort limits on joint(s) [1]" in e["what"] for e in log["events"])
+    t_k, effort, _ = _robot_signals(tmp_path)
+    from kdhd_drake.scenario.resolve import resolve
+
+    r = resolve(load_scenario(s))
+    q0 = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
+    g = r.law.kinematics.gravity_effort(q0, None)
+    assert effort[0, 0] == pytest.approx(87.0 + g[0], abs=1e-9)  # the limit, plus the gravity the robot adds
+    reported = [m.joint_torque_desired[0] for m in statuses if 5000 <= m.robot_utime <= 15000]
+    assert reported and all(v == pytest.approx(87.0) for v in reported), reported

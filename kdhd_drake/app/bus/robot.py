@@ -31,6 +31,14 @@ def _robot_diagram(r, internal_lcm, prefix, msgs, gravity_by="controller"):
     subscriber = builder.AddNamedSystem("command_subscriber", LcmSubscriberSystem.Make(
         channel=command_channel(prefix), lcm_type=msgs.command_type, lcm=internal_lcm, use_cpp_serializer=True))
     torque, torque_commanded = msgs.add_robot_io(builder, side, nq, status_pub, subscriber)
+    # A command beyond the model's effort limits is saturated there (and counted by the program), and
+    # the status reports the torque applied, not the one asked for.
+    from pydrake.systems.primitives import Saturation
+
+    limits = side.robot.plant.GetEffortUpperLimits()
+    saturate = builder.AddNamedSystem("effort_limits", Saturation(-limits, limits))
+    builder.Connect(torque, saturate.get_input_port())
+    torque = saturate.get_output_port()
     builder.Connect(torque, torque_commanded)
     builder.Connect(with_gravity(builder, r, side.q_port, torque, +1.0) if gravity_by == "robot" else torque,
                     side.actuation.get_input_port())
@@ -75,6 +83,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
     r.robot.set_start(side.robot, plant_ctx, r.reference.value(0.0).ravel())
     actuated = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
+    effort_limits = plant.GetEffortUpperLimits()
     normal_damping = [j.GetDamping(plant_ctx) for j in actuated]
     bus = lcm_bus(lcm_url, record)
     inbox, outbox = [], []
@@ -118,6 +127,13 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             if reason:
                 log.reject(reason, t)
                 continue
+            over = np.flatnonzero(np.abs(np.asarray(cmd.joint_torque)) > effort_limits)
+            if over.size:  # applied, saturated at the model's limits (the status says what was applied)
+                log.saturated += 1
+                if log.saturated <= 5:
+                    log.events.append((t, f"a command beyond the effort limits on joint(s) {(over + 1).tolist()} "
+                                          f"({np.round(np.asarray(cmd.joint_torque)[over], 3).tolist()} against "
+                                          f"{effort_limits[over].tolist()}): saturated"))
             u = answers(cmd)
             if started and u is not None:  # (the first answer waits for the controller to start: not a latency)
                 log.latency_s.append(arrived - sent_at.get(u, arrived))  # status sent -> its command here
