@@ -2,6 +2,7 @@
 it stays on this machine): lock-step equality with `kdhd-drake run`, the watchdog, bad messages,
 real time."""
 
+import contextlib
 import json
 import os
 import random
@@ -32,6 +33,30 @@ def _start(args, log):
     p = subprocess.Popen(EXE + args, stdout=open(log, "w"), stderr=subprocess.STDOUT, env=dict(os.environ))
     STARTED.append(p)
     return p
+
+
+@contextlib.contextmanager
+def _peer(url, **handlers):
+    """A program of the test's own on the bus, written from the message definitions (DrakeLcm, the
+    lcmt_* types), in a thread: ``handlers`` by channel, each ``handler(lcm, data)``; stopped on leaving."""
+    from pydrake.lcm import DrakeLcm
+
+    stop = threading.Event()
+    lcm = DrakeLcm(url)
+    for channel, handler in handlers.items():
+        lcm.Subscribe(channel, lambda data, handler=handler: handler(lcm, data))
+
+    def run():
+        while not stop.is_set():
+            lcm.HandleSubscriptions(2)
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    try:
+        yield lcm
+    finally:
+        stop.set()
+        t.join(timeout=5)
 
 
 @pytest.fixture(autouse=True)
@@ -236,32 +261,21 @@ def test_a_bad_message_just_before_and_after_each_good_one_loses_nothing(tmp_pat
     command is applied (the run equals the in-process one, no deadline missed) and every bad one is
     counted, one for one."""
     from drake import lcmt_iiwa_command
-    from pydrake.lcm import DrakeLcm
 
     url = _url()
-    stop, sent = threading.Event(), {"before": 0, "after": 0}
+    sent = {"before": 0, "after": 0}
 
-    def relay():
-        lcm = DrakeLcm(url)
-        lcm.Subscribe("KDHD_STATUS", lambda d: lcm.Publish("GOOD_STATUS", d))
+    def relay_command(lcm, d):
+        before, after = lcmt_iiwa_command.decode(d), lcmt_iiwa_command.decode(d)
+        before.num_torques, before.joint_torque = 2, before.joint_torque[:2]
+        after.joint_torque = [float("nan")] + list(after.joint_torque[1:])
+        lcm.Publish("KDHD_COMMAND", before.encode())
+        lcm.Publish("KDHD_COMMAND", d)
+        lcm.Publish("KDHD_COMMAND", after.encode())
+        sent["before"] += 1
+        sent["after"] += 1
 
-        def on_command(d):
-            before, after = lcmt_iiwa_command.decode(d), lcmt_iiwa_command.decode(d)
-            before.num_torques, before.joint_torque = 2, before.joint_torque[:2]
-            after.joint_torque = [float("nan")] + list(after.joint_torque[1:])
-            lcm.Publish("KDHD_COMMAND", before.encode())
-            lcm.Publish("KDHD_COMMAND", d)
-            lcm.Publish("KDHD_COMMAND", after.encode())
-            sent["before"] += 1
-            sent["after"] += 1
-
-        lcm.Subscribe("GOOD_COMMAND", on_command)
-        while not stop.is_set():
-            lcm.HandleSubscriptions(2)
-
-    t = threading.Thread(target=relay, daemon=True)
-    t.start()
-    try:
+    with _peer(url, KDHD_STATUS=lambda lcm, d: lcm.Publish("GOOD_STATUS", d), GOOD_COMMAND=relay_command):
         robot = _start(["robot", str(SCENARIOS / "case_b.yaml"), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot")],
                        tmp_path / "r.log")
         time.sleep(0.3)
@@ -269,9 +283,6 @@ def test_a_bad_message_just_before_and_after_each_good_one_loses_nothing(tmp_pat
                                      "GOOD", "--out", str(tmp_path / "ctrl")], capture_output=True, text=True, timeout=300)
         assert ctrl.returncode == 0, ctrl.stderr
         assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
-    finally:
-        stop.set()
-        t.join(timeout=5)
     pos, eff, sig = _compare(tmp_path, SCENARIOS / "case_b.yaml")
     assert pos < 1e-12 and eff < 1e-12
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
@@ -412,24 +423,11 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
     the message definitions, say what the driver's say: torque mode, libfranka's kMove (2) while
     commanded, and the measured command success rate (1 over the last 100 cycles of a clean run)."""
     from drake import lcmt_panda_status
-    from pydrake.lcm import DrakeLcm
 
     scenario_file = SCENARIOS / "arm_reorient.yaml"
-    url, stop, seen = _url(), threading.Event(), []  # (gravity by the controller: the in-process run's arithmetic)
-
-    def listen():
-        lcm = DrakeLcm(url)
-        lcm.Subscribe("PANDA_STATUS", lambda d: seen.append(lcmt_panda_status.decode(d)))
-        while not stop.is_set():
-            lcm.HandleSubscriptions(5)
-
-    t = threading.Thread(target=listen, daemon=True)
-    t.start()
-    try:
+    url, seen = _url(), []  # (gravity by the controller: the in-process run's arithmetic)
+    with _peer(url, PANDA_STATUS=lambda lcm, d: seen.append(lcmt_panda_status.decode(d))):
         _lockstep(tmp_path, scenario_file, url, extra_both=("--gravity-by", "controller"))
-    finally:
-        stop.set()
-        t.join(timeout=5)
     late = [m for m in seen if m.robot_utime >= 1_000_000]
     assert late and all(m.robot_mode == 2 and m.control_mode == lcmt_panda_status.CONTROL_MODE_TORQUE for m in late)
     assert all(m.control_command_success_rate == 1.0 for m in late)
@@ -593,7 +591,6 @@ def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_
     follows the wall's, it keeps publishing its status (every sample of the run) and says kReflex
     (4) there."""
     from drake import lcmt_panda_status
-    from pydrake.lcm import DrakeLcm
 
     text = (SCENARIOS / "arm_pose_step.yaml").read_text()
     for a, b in REAL_TIME["panda"][1].items():
@@ -602,27 +599,19 @@ def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_
     text = text.replace("force_W: [5.0, -5.0, 8.0]", "force_W: [0.0, 0.0, 0.0]").replace("torque_W: [0.5, -0.5, 0.3]",
                                                                                          "torque_W: [0.0, 0.0, 0.0]")
     s.write_text(text.replace("duration: 2.0", "duration: 3.0"))
-    url, stop, modes = _url(), threading.Event(), []
+    url, modes = _url(), []
 
-    def listen():
-        lcm = DrakeLcm(url)
-        lcm.Subscribe("PANDA_STATUS", lambda d: modes.append((lcmt_panda_status.decode(d).robot_utime,
-                                                              lcmt_panda_status.decode(d).robot_mode)))
-        while not stop.is_set():
-            lcm.HandleSubscriptions(5)
+    def on_status(lcm, d):
+        m = lcmt_panda_status.decode(d)
+        modes.append((m.robot_utime, m.robot_mode))
 
-    t = threading.Thread(target=listen, daemon=True)
-    t.start()
-    try:
+    with _peer(url, PANDA_STATUS=on_status):
         robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
         time.sleep(0.3)
         ctrl = subprocess.run(EXE + ["controller", str(s), "--lcm", url, "--until", "1.0"], capture_output=True, text=True,
                               timeout=300)
         assert ctrl.returncode == 0, ctrl.stderr
         assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
-    finally:
-        stop.set()
-        t.join(timeout=5)
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
     assert log["gravity_by"] == "robot" and log["samples"] == 601
     assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2)
@@ -642,36 +631,23 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     joint 1 (the model's limit: 87 N m) for three samples: the robot applies 87 N m, counts the
     three commands as saturated, and its status reports the 87 N m it applied, not 5000."""
     from drake import lcmt_panda_command, lcmt_panda_status
-    from pydrake.lcm import DrakeLcm
 
     s = tmp_path / "arm.yaml"
     s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.1\n")
-    url, stop, statuses = _url(), threading.Event(), []
+    url, statuses = _url(), []
 
-    def controller():
-        lcm = DrakeLcm(url)
+    def on_status(lcm, d):
+        m = lcmt_panda_status.decode(d)
+        statuses.append(m)
+        c = lcmt_panda_command()
+        c.utime, c.control_mode_expected = m.robot_utime, lcmt_panda_status.CONTROL_MODE_TORQUE
+        c.num_joint_position, c.joint_position, c.num_joint_velocity, c.joint_velocity = 0, [], 0, []
+        c.num_joint_torque, c.joint_torque = 7, [5000.0 if m.robot_utime < 15000 else 0.0] + [0.0] * 6
+        lcm.Publish("PANDA_COMMAND", c.encode())
 
-        def on_status(d):
-            m = lcmt_panda_status.decode(d)
-            statuses.append(m)
-            c = lcmt_panda_command()
-            c.utime, c.control_mode_expected = m.robot_utime, lcmt_panda_status.CONTROL_MODE_TORQUE
-            c.num_joint_position, c.joint_position, c.num_joint_velocity, c.joint_velocity = 0, [], 0, []
-            c.num_joint_torque, c.joint_torque = 7, [5000.0 if m.robot_utime < 15000 else 0.0] + [0.0] * 6
-            lcm.Publish("PANDA_COMMAND", c.encode())
-
-        lcm.Subscribe("PANDA_STATUS", on_status)
-        while not stop.is_set():
-            lcm.HandleSubscriptions(5)
-
-    t = threading.Thread(target=controller, daemon=True)
-    t.start()
-    try:
+    with _peer(url, PANDA_STATUS=on_status):
         robot = _start(["robot", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
         assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
-    finally:
-        stop.set()
-        t.join(timeout=5)
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
     assert log["saturated"] == 3 and not log["rejected"] and log["samples"] == 21
     assert any("beyond the effort limits on joint(s) [1]" in e["what"] for e in log["events"])
