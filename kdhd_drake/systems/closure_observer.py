@@ -36,6 +36,8 @@ class ClosureObserver(LeafSystem):
         self._max_closure, self._max_rotation = max_closure_m, max_rotation_rad
         if check_period > 0:
             self.DeclarePeriodicPublishEvent(check_period, 0.0, self._check)
+        self.muted = False  # (the bus robot's reflex: a fault found is not found again until its recovery)
+        self.faults = None  # a list: faults are noted there instead of stopping the run
 
     def _calc(self, context, output):
         state = self.get_input_port(0).Eval(context)
@@ -47,14 +49,25 @@ class ClosureObserver(LeafSystem):
         output.SetFromVector(np.concatenate([x, [closure, angle]]))
 
     def _check(self, context):
+        if self.muted:
+            return EventStatus.Succeeded()
         t = context.get_time()
         v = self.get_output_port(0).Eval(context)
         if not np.all(np.isfinite(v)):
-            raise SimulationHealthError(f"the plant state is not finite at t = {t:.4f} s")
+            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
         if v[3] > self._max_closure:
-            raise SimulationHealthError(f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
-                                        f"health.max_closure_m = {self._max_closure:g} m")
+            return self._fault(f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+                               f"health.max_closure_m = {self._max_closure:g} m")
         if v[4] > self._max_rotation:
-            raise SimulationHealthError(f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
-                                        f"health.max_rotation_rad = {self._max_rotation:g} rad")
+            return self._fault(f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+                               f"health.max_rotation_rad = {self._max_rotation:g} rad")
+        return EventStatus.Succeeded()
+
+    def _fault(self, what: str):
+        """Stop the run (SimulationHealthError), or, with ``faults`` a list (the bus robot's reflex),
+        note it there and fall quiet until unmuted."""
+        if self.faults is None:
+            raise SimulationHealthError(what)
+        self.faults.append(what)
+        self.muted = True
         return EventStatus.Succeeded()

@@ -22,14 +22,27 @@ class HealthObserver(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self.DeclareVectorInputPort("plant_state", plant.num_positions() + plant.num_velocities())
         self.DeclarePeriodicPublishEvent(check_period, 0.0, self._check)
+        self.muted = False  # (the bus robot's reflex: a fault found is not found again until its recovery)
+        self.faults = None  # a list: faults are noted there instead of stopping the run
 
     def _check(self, context):
+        if self.muted:
+            return EventStatus.Succeeded()
         t = context.get_time()
         state = self.get_input_port(0).Eval(context)
         if not np.all(np.isfinite(state)):
-            raise SimulationHealthError(f"the plant state is not finite at t = {t:.4f} s")
+            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
         self._plant.SetPositionsAndVelocities(self._plant_context, state)
         fault = self._check_fn(self._plant_context)
         if fault:
-            raise SimulationHealthError(f"at t = {t:.4f} s {fault}")
+            return self._fault(f"at t = {t:.4f} s {fault}")
+        return EventStatus.Succeeded()
+
+    def _fault(self, what: str):
+        """Stop the run (SimulationHealthError), or, with ``faults`` a list (the bus robot's reflex),
+        note it there and fall quiet until unmuted."""
+        if self.faults is None:
+            raise SimulationHealthError(what)
+        self.faults.append(what)
+        self.muted = True
         return EventStatus.Succeeded()

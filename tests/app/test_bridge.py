@@ -399,15 +399,15 @@ def test_a_real_time_run_tracks_as_run_does_and_refuses_and_counts_what_is_stale
         # error's peak (a stale garbage torque applied once throws it off by 20 times that).
         assert np.max(np.abs(ours - ref)) < 0.25 * np.max(np.abs(ref)), "real time does not track as the in-process run"
     rejected = log["rejected"]
-    # Counted, each that reached the robot: DrakeLcm keeps one message per subscription between two
-    # reads of the bus and drops the rest, more of them the busier the machine (all but ~2% idle,
-    # half under a load of 4 on 2 cores; the driver issue makes the bus queue every message). What
-    # is dropped is neither applied nor counted; a controller's own re-sent answer is counted too.
+    # Counted, each: the bus queues every message. Beside the vandal's, a controller's own answer can
+    # be counted too: a re-sent one, and on a loaded machine one the robot reads more than 0.1 s
+    # after it was sent (the robot's loop late), at most one per sample.
     assert sent.get("stale utime", 0) > 50
     assert 0 < rejected.get("stale utime", 0) <= sent["stale utime"] + log["samples"]
     if kind == "panda":
         assert sent["expired"] > 50
-        assert 0 < rejected.get("stale utime (more than 0.1 s from the wall clock)", 0) <= sent["expired"]
+        counted = rejected.get("stale utime (more than 0.1 s from the wall clock)", 0)
+        assert sent["expired"] - 3 <= counted <= sent["expired"] + log["samples"]  # (the last few may come after the robot ended)
     lat = log["latency_s"]
     assert 0 < lat["count"] <= log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
     # The plant on the wall clock: its simulated time is the wall's (to the start-up and the last step).
@@ -660,3 +660,38 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     assert effort[0, 0] == pytest.approx(87.0 + g[0], abs=1e-9)  # the limit, plus the gravity the robot adds
     reported = [m.joint_torque_desired[0] for m in statuses if 5000 <= m.robot_utime <= 15000]
     assert reported and all(v == pytest.approx(87.0) for v in reported), reported
+
+
+def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(tmp_path):
+    """A controller written from the message definitions drives joint 7 of the Panda into its limit
+    (lock-step): the robot's health check finds it, and the robot goes into a reflex (zero effort,
+    damping, logged) instead of exiting; it keeps publishing its status (kReflex), refuses and
+    counts the commands, and an error recovery (a message on PANDA_RECOVER) is logged. The program
+    ends at the scenario's end with its log written."""
+    from drake import lcmt_panda_command, lcmt_panda_status
+
+    s = tmp_path / "arm.yaml"
+    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.6\n")
+    url, statuses = _url(), []
+
+    def on_status(lcm, d):
+        m = lcmt_panda_status.decode(d)
+        statuses.append((m.robot_utime, m.robot_mode))
+        if m.robot_utime == 400_000:
+            lcm.Publish("PANDA_RECOVER", b"")
+        c = lcmt_panda_command()
+        c.utime, c.control_mode_expected = m.robot_utime, lcmt_panda_status.CONTROL_MODE_TORQUE
+        c.num_joint_position, c.joint_position, c.num_joint_velocity, c.joint_velocity = 0, [], 0, []
+        c.num_joint_torque, c.joint_torque = 7, [0.0] * 6 + [12.0]  # (the robot adds gravity)
+        lcm.Publish("PANDA_COMMAND", c.encode())
+
+    with _peer(url, PANDA_STATUS=on_status):
+        robot = _start(["robot", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
+        assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
+    log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    events = [e["what"] for e in log["events"]]
+    reflexes = [e for e in log["events"] if e["what"].startswith("reflex:")]
+    assert reflexes and "joint 7 is at its limit" in reflexes[0]["what"], events
+    assert any(e.startswith("error recovery") for e in events), events
+    assert log["samples"] == 121 and log["rejected"].get("in a reflex (an error recovery is needed)", 0) > 0
+    assert any(mode == 4 for utime, mode in statuses if utime > reflexes[0]["t_s"] * 1e6 + 5000)

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from .messages import bus_setup
-from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, status_channel, utime_of, wall_utime
+from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, recover_channel, status_channel, utime_of, wall_utime
 
 
 def _robot_diagram(r, internal_lcm, prefix, msgs, gravity_by="controller"):
@@ -89,7 +89,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     inbox, outbox = [], []
     log = BridgeLog()
     answered = {}  # utime -> when its first valid command arrived
-    known = {command_channel(prefix), status_channel(prefix)}
+    known = {command_channel(prefix), status_channel(prefix), recover_channel(prefix)}
 
     def on_other(channel, data):
         if channel not in known and channel != "LCM_SELF_TEST":  # (DrakeLcm's own probe at start)
@@ -98,6 +98,11 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     t_now = [0.0]
     # Every message is queued until handled (LcmBus), each command with its arrival time.
     bus.Subscribe(command_channel(prefix), lambda data: inbox.append((time.perf_counter(), data)))
+    # A health fault (a joint at its limit, a loop opened) puts the robot in a reflex: safe, its
+    # status still published, commands refused until an error recovery (any message on
+    # PREFIX_RECOVER, as the driver's automatic error recovery), as a real robot does.
+    reflex = {"on": False, "recover": False}
+    bus.Subscribe(recover_channel(prefix), lambda data: reflex.update(recover=True))
     bus.SubscribeAllChannels(on_other)
     internal.Subscribe(status_channel(prefix), lambda data: outbox.append(data))
     sent_at, sent_wall = {}, []  # t_k's utime -> when its status was first sent; (wall utime, t_k's utime)
@@ -124,6 +129,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                 log.reject("undecodable", t)
                 continue
             reason = msgs.validate(cmd, nq, expected_utime, newest_utime, None if lockstep else wall_utime())
+            if reason is None and reflex["on"]:
+                reason = "in a reflex (an error recovery is needed)"
             if reason:
                 log.reject(reason, t)
                 continue
@@ -153,6 +160,24 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         internal.Publish(command_channel(prefix), cmd_bytes)
         internal.HandleSubscriptions(0)
 
+    faults = []
+    if side.observer is not None:
+        side.observer.faults = faults
+
+    def advance(target):
+        """The plant to ``target``; a health fault found on the way is a reflex (the safe state,
+        logged), and the plant goes on."""
+        nonlocal safe
+        sim.AdvanceTo(target)
+        while faults:
+            what = faults.pop(0)
+            reflex["on"], safe = True, True
+            forward(msgs.zero_command(nq, utime_of(t_now[0])).encode())
+            for j in actuated:
+                j.SetDamping(plant_ctx, safe_damping)
+            log.events.append((ctx.get_time(), f"reflex: {what}; zero effort and joint damping {safe_damping:g}, commands "
+                                               "refused until an error recovery"))
+
     t_wall0 = time.perf_counter()
     # A discrete plant's state is constant between its steps: just before t_k it is already x(t_k).
     # The robot stops there, publishes the status of t_k, and forwards the command that answers it
@@ -161,8 +186,13 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     before = min(1e-6 * Ts, 0.5 * (r.plant_step or Ts))
     for k in range(n):
         t = t_now[0] = k * Ts
+        if reflex["on"] and reflex["recover"]:  # the error recovery: the check on again, commands accepted
+            reflex.update(on=False, recover=False)
+            if side.observer is not None:
+                side.observer.muted = False
+            log.events.append((t, "error recovery: commands accepted again"))
         if k:
-            sim.AdvanceTo(t - before)
+            advance(t - before)
         msgs.set_status_time(side.diagram, ctx, t)
         status_pub.ForcedPublish(status_pub.GetMyContextFromRoot(ctx))
         internal.HandleSubscriptions(0)
@@ -230,13 +260,13 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                         if safe:  # (a valid command in the safe state: control resumes at the next step)
                             safe = resume(t)
                 if j < steps:
-                    sim.AdvanceTo(t + j * h - before)
+                    advance(t + j * h - before)
         if started:  # (the rate of valid commands over the last 100 cycles, as the Franka's)
             recent.append(last_valid_k == k)
         if progress and k % 200 == 0:
             print(f"robot: t = {t:.3f} s{' (safe)' if safe else ''}", flush=True)
     bus.close()
-    sim.AdvanceTo(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
+    advance(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, n * Ts
     if not lockstep:  # a deadline missed: the command for a status came later than one period after it, or never
         first = min(answered, default=None)

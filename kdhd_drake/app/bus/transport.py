@@ -117,6 +117,11 @@ def status_channel(prefix):
     return f"{prefix}_STATUS"
 
 
+def recover_channel(prefix):
+    """Any message here is the robot's error recovery after a reflex (a health fault)."""
+    return f"{prefix}_RECOVER"
+
+
 def command_channel(prefix):
     return f"{prefix}_COMMAND"
 
