@@ -340,7 +340,7 @@ def _stale_vandal(url, kind, stop, sent):
         m.joint_torque = [GARBAGE] * 7
         send(m, "expired")
         if "theirs" in seen:
-            time.sleep(0.001)  # (not back to back: DrakeLcm would keep only the first of two)
+            time.sleep(0.001)  # (1 ms apart; the robot queues every message, back to back or not)
             m.utime = seen.pop("theirs") - 50_000
             send(m, "stale utime")
 
