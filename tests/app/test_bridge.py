@@ -289,7 +289,8 @@ def test_a_bad_message_just_before_and_after_each_good_one_loses_nothing(tmp_pat
     assert log["missed_deadlines"] == 0 and log["samples"] == len(sig.t)
     rejected = log["rejected"]
     assert rejected.pop("wrong size (2 torques for 3 joints)") == sent["before"] >= len(sig.t)
-    assert rejected.pop("a torque that is not finite") == sent["after"]
+    # (the bad one after the last good command may come when the robot has read its last: it stops there)
+    assert sent["after"] - 1 <= rejected.pop("a torque that is not finite") <= sent["after"]
     # (the relay's own traffic is on the bus too; a repeated status's second answer, on a loaded machine)
     assert set(rejected) <= {"stale utime", "unknown channel GOOD_STATUS", "unknown channel GOOD_COMMAND"}, rejected
 
