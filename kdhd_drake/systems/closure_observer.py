@@ -8,7 +8,7 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from ..core.errors import SimulationHealthError
+from .health_observer import fault
 
 
 class ClosureObserver(LeafSystem):
@@ -64,10 +64,4 @@ class ClosureObserver(LeafSystem):
         return EventStatus.Succeeded()
 
     def _fault(self, what: str):
-        """Stop the run (SimulationHealthError), or, with ``faults`` a list (the bus robot's reflex),
-        note it there and fall quiet until unmuted."""
-        if self.faults is None:
-            raise SimulationHealthError(what)
-        self.faults.append(what)
-        self.muted = True
-        return EventStatus.Succeeded()
+        return fault(self, what)

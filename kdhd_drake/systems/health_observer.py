@@ -39,10 +39,14 @@ class HealthObserver(LeafSystem):
         return EventStatus.Succeeded()
 
     def _fault(self, what: str):
-        """Stop the run (SimulationHealthError), or, with ``faults`` a list (the bus robot's reflex),
-        note it there and fall quiet until unmuted."""
-        if self.faults is None:
-            raise SimulationHealthError(what)
-        self.faults.append(what)
-        self.muted = True
-        return EventStatus.Succeeded()
+        return fault(self, what)
+
+
+def fault(observer, what: str):
+    """A health observer's fault: stop the run (SimulationHealthError), or, with ``observer.faults``
+    a list (the bus robot's reflex), note it there and mute the observer until its recovery."""
+    if observer.faults is None:
+        raise SimulationHealthError(what)
+    observer.faults.append(what)
+    observer.muted = True
+    return EventStatus.Succeeded()
