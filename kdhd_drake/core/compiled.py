@@ -38,13 +38,18 @@ def native_module():
     return kdhd_drake_native
 
 
-def compilable(law: ImpedanceControlLaw) -> bool:
-    """The compiled laws are installed and ``law``'s kinematics and filter have a compiled model."""
+def native_available() -> bool:
+    """The compiled laws are installed."""
     try:
         import kdhd_drake_native  # noqa: F401
     except ImportError:
         return False
-    return hasattr(law.kinematics, "compile_into") and isinstance(law.filter, (TruncatedGL, IIRFilter))
+    return True
+
+
+def compilable(law: ImpedanceControlLaw) -> bool:
+    """The compiled laws are installed and ``law``'s kinematics and filter have a compiled model."""
+    return native_available() and hasattr(law.kinematics, "compile_into") and isinstance(law.filter, (TruncatedGL, IIRFilter))
 
 
 def check_implementation(implementation) -> str:
@@ -65,23 +70,30 @@ def _set_filter(native, f) -> None:
         raise ConfigError("controller.implementation", "compiled", f"a filter it knows (not {type(f).__name__}); or python")
 
 
+def compiled_kinematics(kinematics):
+    """A compiled law (``kdhd_drake_native.Law``) holding ``kinematics``' model and task space, its
+    filter and gains not set yet: the start of a :class:`CompiledLaw`, and enough for the model's
+    own calls (a serial arm's ``smallest_singular_value``)."""
+    native = native_module()
+    task = kinematics.task
+    if getattr(kinematics, "compile_into", None) is None:
+        raise ConfigError("controller.implementation", "compiled",
+                          f"a robot with a compiled model ({type(kinematics).__name__} has none); or python")
+    law = native.Law(TASK_CODES[task.name], task.size, ORIENTATION_CODES[task.orientation_error])
+    kinematics.compile_into(law)
+    return law
+
+
 class CompiledLaw:
     """The compiled twin of ``law`` (an :class:`ImpedanceControlLaw`): the same :meth:`step`, and
     :meth:`step_into` for the controller's buffers. ``set_gains`` takes new gains (the live gains);
     a new filter (another alpha or n) needs a new CompiledLaw."""
 
     def __init__(self, law: ImpedanceControlLaw):
-        native = native_module()
         kin = law.kinematics
-        task = kin.task
-        compile_into = getattr(kin, "compile_into", None)
-        if compile_into is None:
-            raise ConfigError("controller.implementation", "compiled",
-                              f"a robot with a compiled model ({type(kin).__name__} has none); or python")
         self.law = law
-        self.native = native.Law(TASK_CODES[task.name], task.size, ORIENTATION_CODES[task.orientation_error])
+        self.native = compiled_kinematics(kin)
         _set_filter(self.native, law.filter)
-        compile_into(self.native)
         self.set_gains(law.gains)
         self.num_q, self.num_x, self.num_e = kin.num_q, kin.num_x, kin.num_e
         self.diagnostics_size = 2 * self.num_x + 3 * self.num_e + 2 * self.num_q

@@ -400,17 +400,9 @@ class SerialRobot(Robot):
     def _smallest_singular_value(self, q) -> float:
         kin = self.kinematics
         if self._compiled_kinematics is None:
-            self._compiled_kinematics = False
-            try:
-                import kdhd_drake_native
+            from ..core.compiled import compiled_kinematics, native_available
 
-                from ..core.compiled import ORIENTATION_CODES, TASK_CODES
-
-                native = kdhd_drake_native.Law(TASK_CODES[kin.task.name], kin.task.size, ORIENTATION_CODES[kin.task.orientation_error])
-                kin.compile_into(native)
-                self._compiled_kinematics = native
-            except ImportError:
-                pass
+            self._compiled_kinematics = compiled_kinematics(kin) if native_available() else False
         if self._compiled_kinematics:
             return self._compiled_kinematics.smallest_singular_value(np.ascontiguousarray(q, dtype=float))
         return float(np.linalg.svd(kin.jacobian(q, kin.forward(q)), compute_uv=False)[-1])

@@ -105,14 +105,14 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         if k == k_done:  # a repeated status: its command was lost, send it again
             publish(again=True)
             continue
-        if initialized and (k < k_done or k - k_done > max(1, round(MAX_CLOCK_GAP_S / Ts))):
+        if initialized and (k < k_done or k - k_done > max_gap_samples(Ts)):
             log.events.append((k_done * Ts, clock_fault(k < k_done, utime0 + utime_of(k_done * Ts), newest["utime"])))
             break
         if not initialized:  # the first status: the controller's time 0, the history as at a first sample
             ctx.SetTime(-2 * eps)
             sim.Initialize()
             initialized = True
-            log.events.append((0.0, f"started at the robot's clock {utime0 * 1e-6:.6f} s: the controller's time 0"))
+            log.events.append(started_event(utime0))
         # The subscriber takes the newest status in (an update at the next step), then the
         # controller samples at t_k.
         for attempt in range(1, 50):
@@ -152,6 +152,16 @@ MAX_CLOCK_GAP_S = 1.0  # a robot clock that jumps further ahead between two stat
 QUIET_S = 2.0  # once started, a robot that sends no status for this long has stopped
 
 
+def max_gap_samples(Ts: float) -> int:
+    """The most samples a robot clock may jump ahead between two statuses (MAX_CLOCK_GAP_S)."""
+    return max(1, int(round(MAX_CLOCK_GAP_S / Ts)))
+
+
+def started_event(utime0: int) -> tuple:
+    """The controller's first event: where on the robot's clock its time 0 lies."""
+    return 0.0, f"started at the robot's clock {utime0 * 1e-6:.6f} s: the controller's time 0"
+
+
 def clock_fault(back: bool, utime_before: int, utime: int) -> str:
     """The event of a robot clock that went back or jumped ahead (a named fault: the controller stops)."""
     what = "went back" if back else f"jumped ahead by more than {MAX_CLOCK_GAP_S:g} s"
@@ -170,7 +180,7 @@ def compiled_path(r) -> bool:
 
 
 def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
-    """(answerer, CompiledLaw, logs (diagnostics, tau, q, answered)) of the compiled path for the
+    """(answerer, logs (diagnostics, tau, q, answered)) of the compiled path for the
     resolved scenario ``r`` and its message set: the program's and the replay's."""
     import kdhd_drake_native as native
 
@@ -192,8 +202,8 @@ def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
         law.native, lay["status_size"], lay["status_fingerprint"], lay["off_time"], lay["off_q"], lay["off_v"], lay["command"],
         lay["off_command_utime"], lay["off_torque"], msgs.wall_clock_commands and not lockstep, gravity_by == "robot", Ts,
         reference, reference_dot, *logs)
-    answerer.max_gap = max(1, int(round(MAX_CLOCK_GAP_S / Ts)))
-    return answerer, law, logs
+    answerer.max_gap = max_gap_samples(Ts)
+    return answerer, logs
 
 
 def compiled_signals(r, logs, k_first, k_done) -> dict:
@@ -219,7 +229,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     import kdhd_drake_native as native
 
     Ts, n = r.Ts, r.n_samples
-    answerer, law, logs = compiled_answerer(r, msgs, lockstep, gravity_by)
+    answerer, logs = compiled_answerer(r, msgs, lockstep, gravity_by)
     bus = lcm_bus(lcm_url, record)
     pending = []
     bus.Subscribe(status_channel(prefix), pending.append)
@@ -240,7 +250,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
             log.samples += 1
             if k_first is None:
                 k_first = k
-                log.events.append((0.0, f"started at the robot's clock {answerer.utime0 * 1e-6:.6f} s: the controller's time 0"))
+                log.events.append(started_event(answerer.utime0))
             if progress and k % 200 == 0:
                 print(f"controller: t = {k * Ts:.3f} s", flush=True)
         elif k == native.UNREADABLE:
@@ -295,7 +305,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
 
 
 class _Stop(Exception):
-    """The compiled path stops (a status whose q gives no pose)."""
+    """The compiled path stops (a robot clock fault, or a status whose q gives no pose)."""
 
 
 def _write_controller_outputs(out, r, signals, summary):

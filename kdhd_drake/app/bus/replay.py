@@ -31,7 +31,7 @@ def replay(log_path, scenario, out=None, lockstep: bool = True, messages: str | 
     if not compiled_path(r):
         raise ConfigError("controller.implementation", r.scenario.controller.implementation,
                           "the compiled law without hardware effects (the replay is the compiled path's)")
-    answerer, _, logs = compiled_answerer(r, msgs, lockstep, driver.gravity_by)
+    answerer, logs = compiled_answerer(r, msgs, lockstep, driver.gravity_by)
     st, cmd = status_channel(driver.channel_prefix), command_channel(driver.channel_prefix)
     try:
         events = [(e.channel, bytes(e.data)) for e in lcm.EventLog(str(path), "r")]

@@ -149,6 +149,14 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             newest_utime = max(cmd.utime, newest_utime if newest_utime is not None else cmd.utime)
             yield arrived, cmd, data
 
+    def make_safe(t, why):
+        """The safe state (the watchdog's, a reflex's): zero effort and joint damping, logged; True (safe)."""
+        forward(msgs.zero_command(nq, utime_of(t_now[0])).encode())
+        for j in actuated:
+            j.SetDamping(plant_ctx, safe_damping)
+        log.events.append((t, why))
+        return True
+
     def resume(t):
         """A valid command in the safe state: the normal damping back, control resumed (not safe)."""
         for j, c in zip(actuated, normal_damping):
@@ -170,13 +178,9 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         nonlocal safe
         sim.AdvanceTo(target)
         while faults:
-            what = faults.pop(0)
-            reflex["on"], safe = True, True
-            forward(msgs.zero_command(nq, utime_of(t_now[0])).encode())
-            for j in actuated:
-                j.SetDamping(plant_ctx, safe_damping)
-            log.events.append((ctx.get_time(), f"reflex: {what}; zero effort and joint damping {safe_damping:g}, commands "
-                                               "refused until an error recovery"))
+            reflex["on"] = True
+            safe = make_safe(ctx.get_time(), f"reflex: {faults.pop(0)}; zero effort and joint damping {safe_damping:g}, "
+                                             "commands refused until an error recovery")
 
     t_wall0 = time.perf_counter()
     # A discrete plant's state is constant between its steps: just before t_k it is already x(t_k).
@@ -234,12 +238,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             if log.missed_deadlines <= 5:
                 log.events.append((t, "no valid command for this sample: the last one held"))
         if started and not safe and k - last_valid_k >= command_timeout_samples:
-            safe = True
-            forward(msgs.zero_command(nq, utime).encode())
-            for j in actuated:
-                j.SetDamping(plant_ctx, safe_damping)
-            log.events.append((t, f"watchdog: no valid command for {k - last_valid_k} samples (command_timeout = "
-                                  f"{command_timeout_samples} x Ts): zero effort and joint damping {safe_damping:g}"))
+            safe = make_safe(t, f"watchdog: no valid command for {k - last_valid_k} samples (command_timeout = "
+                                f"{command_timeout_samples} x Ts): zero effort and joint damping {safe_damping:g}")
         if k == 0:  # after the first command is forwarded: the subscriber's initialisation takes it in,
             sim.Initialize()  # so that the plant's first step already applies it (as in one diagram)
             t_wall0 = time.perf_counter()  # real time starts with control (not while waiting for a controller)

@@ -26,7 +26,6 @@ class LcmBus:
 
         self._lcm = lcm.LCM(url)
         self._subscriptions = []
-        self._url = url
         self._log = None
         if record is not None:  # every message on the bus (the program's own too: multicast loops back), as lcm-logger writes them
             self._log = lcm.EventLog(str(record), "w", overwrite=True)
@@ -37,9 +36,6 @@ class LcmBus:
         if self._log is not None:
             self._log.close()
             self._log = None
-
-    def get_lcm_url(self) -> str:
-        return self._url
 
     def Publish(self, channel: str, data: bytes) -> None:
         self._lcm.publish(channel, data)
