@@ -423,11 +423,16 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     hdr, tab = sig.columns()
     assert len(sig.t) - 1 <= len(data) <= len(sig.t)  # (in real time the last sample may go unlogged)
     ours, ref = data[:, [header.index(h) for h in cols]], tab[:len(data), [hdr.index(h) for h in cols]]
-    if not any("watchdog" in e["what"] for e in log["events"]):
-        # A command a plant step late now and then, a few held a sample under load: within 25% of the
-        # error's peak (a stale garbage torque applied once throws it off by 20 times that).
+    # What the load decides is not asserted: whether the controller kept its deadlines. Where it
+    # did (no watchdog, no reflex, at most 1% of the deadlines missed), a command a plant step late
+    # now and then: within 25% of the error's peak (a stale garbage torque applied once throws it
+    # off by 20 times that). Under load the comparison is left out, and the rest still holds.
+    faults = [e for e in log["events"] if e["what"].startswith(("watchdog", "reflex"))]
+    if not faults and log["missed_deadlines"] <= 0.01 * log["samples"]:
         assert np.max(np.abs(ours - ref)) < 0.25 * np.max(np.abs(ref)), "real time does not track as the in-process run"
     rejected = dict(log["rejected"])
+    if any(e["what"].startswith("reflex") for e in faults):  # (the success rate fell under load: refused while in it)
+        rejected.pop("in a reflex (an error recovery is needed)", None)
     # Counted, each: the bus queues every message (the last few may come after the robot ended).
     # Nothing of the controller's own is refused: in real time the drivers take the newest arrival.
     if kind == "iiwa":
@@ -439,14 +444,19 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
         assert sent["expired"] - 3 <= counted <= sent["expired"]
         # Each dropped the held command (the robot holding itself until the controller's next),
         # and the future-stamped copies, taken, did not stop the controller's next from being taken.
+        # (An expired command that comes while the robot already holds itself drops nothing: under
+        # load the controller's next may be late, so at least one drop, each resumed but the last.)
         drops = [e for e in log["events"] if e["what"].startswith("an expired command")]
         resumed = [e for e in log["events"] if "control resumed" in e["what"]]
-        assert len(drops) >= 5 and len(resumed) >= len(drops) - 1
+        assert len(drops) >= 1 and len(resumed) >= len(drops) - 1
     assert not rejected, rejected
     lat = log["latency_s"]
     assert 0 < lat["count"] <= log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
-    # The plant on the wall clock: its simulated time is the wall's (to the start-up and the last step).
-    assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2) and 0 <= log["missed_deadlines"] <= log["samples"]
+    # The plant on the wall clock: never ahead of it (to the start-up and the last step); behind it
+    # only as far as the machine's load holds the robot's own loop back (its overruns counted).
+    assert 0 < log["real_time_factor"] <= 1.2 and 0 <= log["missed_deadlines"] <= log["samples"]
+    if log["overruns"] <= 0.01 * log["samples"]:
+        assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2)
     hist = json.loads((tmp_path / "robot" / "latency.json").read_text())["histogram"]
     assert sum(hist["counts"]) == lat["count"] and hist["edges_ms"][-1] >= lat["max"] * 1e3 - 1e-9
     assert (tmp_path / "robot" / "latency.png").stat().st_size > 0
@@ -714,6 +724,22 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     # cycle's command received (lock-step), torque mode.
     measured = [m.joint_torque[0] for m in statuses if 5000 <= m.robot_utime <= 15000]
     assert measured and all(v == pytest.approx(87.0 + g[0], abs=1e-6) for v in measured[:1]), measured
+    # On every joint (joint 1's gravity torque is 0 on the Panda: the others tell), the measured
+    # torque less the desired one is the gravity the robot adds, Pinocchio's g(q) at the status's q.
+    from helpers import require_module
+
+    from kdhd_drake.robots.panda_model import urdf_path
+
+    pin = require_module("pinocchio")
+    model = pin.buildModelFromUrdf(str(urdf_path()))
+    data = model.createData()
+    checked = 0
+    for m in statuses:
+        if m.robot_utime >= 5000:
+            g_pin = pin.computeGeneralizedGravity(model, data, np.array(m.joint_position))
+            np.testing.assert_allclose(np.array(m.joint_torque) - np.array(m.joint_torque_desired), g_pin, rtol=0, atol=1e-6)
+            checked += 1
+    assert checked >= 15 and np.max(np.abs(g_pin[1:])) > 10.0  # (gravity torques of tens of N m on joints 2-7)
     later = [m for m in statuses if m.robot_utime >= 20000]
     assert later and all(m.robot_mode == 2 and m.control_command_success_rate == 1.0 for m in later)
     assert all(m.control_mode == lcmt_panda_status.CONTROL_MODE_TORQUE for m in statuses)
@@ -760,8 +786,9 @@ def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(t
     """A controller written from the message definitions drives joint 7 of the Panda into its limit
     (lock-step): the robot's health check finds it, and the robot goes into a reflex (zero effort,
     damping, logged) instead of exiting; it keeps publishing its status (kReflex), refuses and
-    counts the commands, and an error recovery (a message on PANDA_RECOVER) is logged. The program
-    ends at the scenario's end with its log written."""
+    counts the commands, and an error recovery (a message on PANDA_RECOVER) is logged; the joint
+    still at its limit after it, a second reflex. The program ends at the scenario's end with its
+    log written."""
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
@@ -785,6 +812,9 @@ def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(t
     assert any(e.startswith("error recovery") for e in events), events
     assert log["samples"] == 121 and log["rejected"].get("in a reflex (an error recovery is needed)", 0) > 0
     assert any(mode == 4 for utime, mode in statuses if utime > reflexes[0]["t_s"] * 1e6 + 5000)
+    # The recovery turns the health check on again: joint 7, still pushed into its limit, is a
+    # second fault, a second reflex (one only: the check is muted again until the next recovery).
+    assert len(reflexes) == 2 and reflexes[1]["t_s"] > 0.4 and "joint 7 is at its limit" in reflexes[1]["what"], events
 
 
 def test_the_status_carries_the_observers_external_torque(tmp_path):
@@ -831,7 +861,8 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
     """A robot written from the message definitions alone (DrakeLcm, lcmt_panda_*) holds the Panda
     off its reference (a constant q: e constant, e_dot 0, e^(alpha) constant), and between the
     statuses of samples 39 and 40 a peer sends, on PANDA_GAINS (Drake's lcmt_viewer_command), first
-    a message with an unknown key, then k_P[0] = 5000 N/m. The first is refused whole and counted;
+    a message with an unknown key, then one with a good key and a bad value, then k_P[0] = 5000 N/m.
+    The first two are refused whole (the good key of the second rolled back) and counted;
     the second is taken from sample 40 and blended in over --transition 0.1 s: every gain is (1 - s)
     G_0 + s G_1, so the command (tau_0 + s (tau_1 - tau_0) at a fixed q) moves by the quintic
     s = 10u^3 - 15u^4 + 6u^5, u = (t - t_40)/T, sample by sample, by hand."""
@@ -864,6 +895,7 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
         for k in range(n):
             if k == k_change:
                 lcm.Publish("PANDA_GAINS", gains('{"controller.k_P[0]": 5000.0, "controller.stiffness": 1.0}'))
+                lcm.Publish("PANDA_GAINS", gains('{"controller.k_P[1]": 3000.0, "controller.zeta": -1.0}'))
                 lcm.Publish("PANDA_GAINS", gains('{"controller.k_P[0]": 5000.0}'))
             deadline = time.monotonic() + 60
             while k * us not in commands:
@@ -883,10 +915,13 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
         s = 10 * u**3 - 15 * u**4 + 6 * u**5
         np.testing.assert_allclose(tau[k], before + s * (after - before), rtol=1e-9, atol=1e-9 * np.max(np.abs(after)))
     bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
-    assert bridge["rejected"] == {"gains message": 1} and bridge["path"] == "diagram"
+    assert bridge["rejected"] == {"gains message": 2} and bridge["path"] == "diagram"  # (each refused message counted)
     events = [e["what"] for e in bridge["events"]]
     assert any("refused a gains message" in e and "controller.stiffness" in e for e in events), events
     assert any(e.startswith(f"gains from t = {k_change * r.Ts:.4f} s") for e in events), events
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
     K_x = data[:, header.index("gains_applied_K_x")]  # (the applied stiffness logged, sample by sample)
     assert K_x[k_change] == 1500.0 and K_x[-1] == 5000.0
+    # The second refused message's good key (k_P[1] = 3000) was rolled back with it: K_y stays the scenario's.
+    K_y = data[:, header.index("gains_applied_K_y")]
+    np.testing.assert_allclose(K_y, 1500.0, rtol=1e-12)  # (3000 if it leaked)

@@ -1,5 +1,5 @@
 # ruff: noqa: E501  (the mutations are exact source lines)
-"""Put each survivor bug of issue #30 into the code, run the tests meant to catch it, and put the code
+"""Put each survivor bug of issues #30 and #42 into the code, run the tests meant to catch it, and put the code
 back: `.venv/bin/python tests/mutants/run_survivors.py [NAME-PREFIX ...]` prints CAUGHT or SURVIVED
 for each (not collected by pytest; it edits the sources while it runs, so run it alone)."""
 import pathlib
@@ -42,7 +42,50 @@ M = [
   "tests/app/test_interactive.py -k logged_pose"),
  ("10 live gains with dc_gain None", "kdhd_drake/app/session.py", "return controller_gains(with_changes(self.r.scenario, changes).controller, self.task, self.r.gains.dc_gain)",
   "return controller_gains(with_changes(self.r.scenario, changes).controller, self.task, None)", "tests/app/test_interactive.py -k oustaloup"),
+ # Issue #42's survivors (the third audit), each caught by a test against an independent value:
+ ("11a Panda expiry 0.05 s", "kdhd_drake/scenario/drivers.py", 'command_expiry_s: float = documented(0.1, unit="s"',
+  'command_expiry_s: float = documented(0.05, unit="s"', "tests/app/test_driver_state.py"),
+ ("11b a future utime accepted", "kdhd_drake/app/bus/messages.py", "abs(now_utime - msg.utime) > self.COMMAND_EXPIRY_US",
+  "now_utime - msg.utime > self.COMMAND_EXPIRY_US", "tests/app/test_driver_state.py"),
+ ("11c joint_torque without gravity", "kdhd_drake/app/bus/robot.py", "    builder.Connect(applied, torque_measured)",
+  "    builder.Connect(torque, torque_measured)", "tests/app/test_bridge.py -k saturated"),
+ ("11d recovery keeps the window", "kdhd_drake/app/bus/driver_state.py", "        self.recent.clear()\n", "",
+  "tests/app/test_driver_state.py"),
+ ("11e recovery leaves the check muted", "kdhd_drake/app/bus/robot.py", "                side.observer.muted = False\n",
+  "                pass\n", "tests/app/test_bridge.py -k health_fault"),
+ ("11f kIdle while holding", "kdhd_drake/app/bus/driver_state.py", 'return "idle" if not self.started else',
+  'return "idle" if not self.started or (self.safe and not self.in_reflex) else', "tests/app/test_driver_state.py"),
+ ("12a refused gains counted once", "kdhd_drake/app/bus/controller.py",
+  'log.rejected["gains message"] = log.rejected.get("gains message", 0) + 1', 'log.rejected["gains message"] = 1',
+  "tests/app/test_bridge.py -k live_gains"),
+ ("12b refused gains not rolled back", "kdhd_drake/app/live_gains.py",
+  "            self.values, self.order, self._blend, self.applied = before\n", "", "tests/app/test_bridge.py -k live_gains"),
+ ("13 wrench from the plain pseudo-inverse", "kdhd_drake/core/force_control.py",
+  "    return np.linalg.solve(A, MiJt.T @ np.asarray(tau_ext, dtype=float))",
+  "    return np.linalg.solve(J @ J.T + damping**2 * np.eye(J.shape[0]), J @ np.asarray(tau_ext, dtype=float))",
+  "tests/systems/test_force.py -k dynamically_consistent"),
+ ("14 sensor filter Ts/tau", "kdhd_drake/systems/force_torque_sensor.py", "self._a = Ts / (tau_s + Ts) if tau_s > 0 else 1.0",
+  "self._a = Ts / tau_s if tau_s > 0 else 1.0", "tests/systems/test_force.py -k first_order_lag"),
+ ("15 a softening does not pay back", "kdhd_drake/core/passivity.py", "return min(energy - c * (s_wanted - s), max_J), s_wanted",
+  "return min(energy - max(c, 0.0) * (s_wanted - s), max_J), s_wanted", "tests/systems/test_safe_changes.py -k pays_a_stiffening"),
+ ("16 force integral scaled by Ts", "kdhd_drake/core/force_control.py", "return float(self.Ts**self.lam * (self._w[: len(h)] @ h))",
+  "return float(self.Ts * (self._w[: len(h)] @ h))", "tests/systems/test_force.py -k weights_sum"),
+ ("17 auto_mass ignores R_WR", "kdhd_drake/scenario/resolve.py",
+  'R[:3, :3] = check_rotation_matrix(c.R_WR, "R_WR") if c.R_WR else np.eye(3)', "R[:3, :3] = np.eye(3)",
+  "tests/robots/test_task_inertia.py -k auto_mass_gives"),
+ ("18 modal HD at alpha 1/2", "kdhd_drake/scenario/resolve.py", "D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0, c.alpha)",
+  "D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0)", "tests/robots/test_task_inertia.py -k any_order"),
+ ("19 compiled yaw wrap without its negative branch", "native/src/laws.hpp", "      if (m < 0) m += two_pi;\n", "",
+  "tests/systems/test_compiled_law.py -k wraps"),
 ]
+NATIVE = "native/"  # a mutation there is built (pip install ./native, a few minutes) before its tests, and after
+
+
+def _build_native():
+    subprocess.run(f"{ROOT}/.venv/bin/python -m pip install -q -c constraints.txt ./native", shell=True, cwd=ROOT, check=True,
+                   capture_output=True)
+
+
 only = sys.argv[1:]
 for name, path, old, new, tests in M:
     if only and not any(name.startswith(o) for o in only):
@@ -58,9 +101,13 @@ for name, path, old, new, tests in M:
         new_text = text.replace(old, new)
     p.write_text(new_text)
     try:
+        if path.startswith(NATIVE):
+            _build_native()
         r = subprocess.run(f"{ROOT}/.venv/bin/python -m pytest -q -x -p no:cacheprovider {tests}", shell=True, cwd=ROOT,
                            capture_output=True, text=True, timeout=900)
         last = [l for l in r.stdout.splitlines() if l.strip()][-1]
         print(f"{'CAUGHT' if r.returncode else 'SURVIVED'}  {name}: {last}", flush=True)
     finally:
         p.write_text(text)
+        if path.startswith(NATIVE):
+            _build_native()

@@ -89,6 +89,14 @@ def test_auto_mass_gives_the_3puus_known_platform_inertia_and_the_arms_lambda_di
     R = np.array([[math.cos(th), math.sin(th), 0], [-math.sin(th), math.cos(th), 0], [0, 0, 1]])
     turned = resolve(with_changes(s, {"controller.auto_mass": True, "controller.R_WP": R.tolist()}))
     assert turned.scenario.controller.mass_P == pytest.approx(list(np.diag(R @ L[3:, 3:] @ R.T)), rel=1e-12)
+    # A turned rotational frame R_WR too (about x_W, another angle): the inertias are the diagonal of
+    # R_WR Lambda_ww R_WR^T, the masses still those of R_WP.
+    ph = math.radians(40)
+    R_WR = np.array([[1, 0, 0], [0, math.cos(ph), math.sin(ph)], [0, -math.sin(ph), math.cos(ph)]])
+    both = resolve(with_changes(s, {"controller.auto_mass": True, "controller.R_WP": R.tolist(), "controller.R_WR": R_WR.tolist()}))
+    assert both.scenario.controller.inertia_R == pytest.approx(list(np.diag(R_WR @ L[:3, :3] @ R_WR.T)), rel=1e-12)
+    assert both.scenario.controller.mass_P == pytest.approx(list(np.diag(R @ L[3:, 3:] @ R.T)), rel=1e-12)
+    assert max(abs(a - b) for a, b in zip(both.scenario.controller.inertia_R, np.diag(L[:3, :3]))) > 1e-4  # (R_WR matters here)
     pi = principal_inertia(L, np.eye(6))
     assert pi.off_diagonal == pytest.approx(np.max(np.abs(L - np.diag(np.diag(L))) / np.sqrt(np.outer(np.diag(L), np.diag(L)))))
 
@@ -133,6 +141,25 @@ def test_the_modal_design_damps_every_mode_of_a_coupled_mass_spring_at_zeta():
     np.testing.assert_allclose(np.diag(D), 2 * 0.46 * np.sqrt(k * m), rtol=1e-12)
     np.testing.assert_allclose(np.diag(HD), 0.8 * k**0.75 * m**0.25, rtol=1e-12)
     assert np.max(np.abs(D - np.diag(np.diag(D)))) < 1e-9 * np.max(D)
+
+
+@pytest.mark.parametrize("alpha", [0.3, 0.7, 1.4])
+def test_the_modal_half_damping_of_any_order_is_eq_22_axis_by_axis_on_a_diagonal_lambda(alpha):
+    """hd_i = psi k_i^(1 - alpha/2) m_i^(alpha/2) (eq. 22 of the tuning rule, at an order other
+    than the paper's 1/2), from the core function and from a scenario with damping_design: modal."""
+    from kdhd_drake.core.impedance import modal_damping, table2_ratios
+
+    m, k = np.array([2.0, 5.0, 0.3]), np.array([500.0, 2e4, 40.0])
+    _, HD = modal_damping(np.diag(k), np.diag(m), 0.46, 0.8, alpha=alpha)
+    np.testing.assert_allclose(np.diag(HD), 0.8 * k ** (1 - alpha / 2) * m ** (alpha / 2), rtol=1e-12)
+    s = with_changes(load_scenario(SCENARIOS / "case_a.yaml"), {"controller.law": "KDHD", "controller.alpha": alpha,
+                                                                "controller.damping_design": "modal"})
+    c = s.controller
+    r = resolve(s)
+    _, psi = table2_ratios("KDHD", c.comparison)
+    k_P, m_P = np.array(c.k_P), np.array(c.mass_P or [c.mass] * 3)
+    assert not c.R_WP and c.principal_rotation_z_deg == 0.0  # (case A's principal frame is W's)
+    np.testing.assert_allclose(np.diag(r.gains.HD), psi * k_P ** (1 - alpha / 2) * m_P ** (alpha / 2), rtol=1e-9)
 
 
 def test_the_modal_design_on_the_masses_diagonal_is_the_principal_one_and_refuses_explicit_dampings():

@@ -200,3 +200,25 @@ def test_every_shipped_scenario_runs_the_same_on_both_laws(name):
         worst[key] = float(np.max(np.abs(a - b)) / np.max(np.abs(a)))
     worst["plant_state"] = float(np.max(np.abs(py.plant_state[rows] - c.plant_state[rows])) / np.max(np.abs(py.plant_state)))
     assert max(worst.values()) < PLANT_ROUND_OFF.get(name, 1e-9), worst
+
+
+@pytest.mark.parametrize("yaw, yaw_d", [(3.0, -3.0), (-3.0, 3.0), (3.1, -3.1 - 2 * np.pi)])
+def test_the_compiled_schoenflies_yaw_error_wraps_across_minus_pi_as_the_python_law(yaw, yaw_d):
+    """A SCARA at yaw +3 rad asked for -3 rad: the error is the short way round, 2 pi - 6 = 0.283 rad
+    (and -0.283 the other way; a reference a turn away is the same), on both laws: the C++ fmod
+    keeps the sign of its dividend, so the wrap needs its negative branch there."""
+    r = resolve(load_scenario(SCENARIOS / "scara_step.yaml"))
+    law = r.law
+    x = r.reference.value(0.0).ravel().copy()
+    x[3] = yaw
+    q = r.robot.start_joint_positions(x)
+    x_d = x.copy()
+    x_d[3] = yaw_d
+    expected = (yaw_d - yaw + np.pi) % (2 * np.pi) - np.pi
+    assert abs(expected) < 0.3
+    zero = np.zeros(law.kinematics.num_e)
+    _, out_py = law.step(np.zeros(law.state_size), False, q, x_d, np.zeros(q.size), zero)
+    _, out_c = CompiledLaw(law).step(np.zeros(law.state_size), False, q, x_d, np.zeros(q.size), zero)
+    assert out_py.e[3] == pytest.approx(expected, abs=1e-9)
+    np.testing.assert_allclose(out_c.e, out_py.e, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out_c.tau, out_py.tau, rtol=1e-10, atol=1e-10 * np.max(np.abs(out_py.tau)))

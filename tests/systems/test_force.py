@@ -208,3 +208,54 @@ def test_bad_force_sections_name_their_key():
     arm = dataclasses.replace(load_scenario(SCENARIOS / "arm_contact.yaml"), force_sensor=ForceSensorConfig(joint="panda_joint3"))
     with pytest.raises(ConfigError, match="force_sensor.joint"):
         simulate(arm)
+
+
+def test_the_external_wrench_is_the_dynamically_consistent_one_with_a_null_space_torque():
+    """F = Jbar^T tau_ext recovers the tool wrench F from tau_ext = J^T F + (I - J^T Jbar^T) tau_0,
+    a null-space torque tau_0 on top, for a mass matrix M that is not the identity (Khatib's
+    dynamically consistent inverse Jbar = M^-1 J^T (J M^-1 J^T)^-1: Jbar^T J^T = I, and Jbar^T
+    annihilates the null-space torques). The plain pseudo-inverse (J J^T)^-1 J does not."""
+    from kdhd_drake.core.force_control import external_wrench
+
+    rng = np.random.default_rng(7)
+    J = rng.normal(size=(6, 7))
+    A = rng.normal(size=(7, 7))
+    M = A @ A.T + 0.5 * np.eye(7)
+    F, tau_0 = rng.normal(size=6), 10.0 * rng.normal(size=7)
+    Mi = np.linalg.inv(M)
+    Jbar_T = np.linalg.inv(J @ Mi @ J.T) @ J @ Mi
+    tau_ext = J.T @ F + (np.eye(7) - J.T @ Jbar_T) @ tau_0
+    np.testing.assert_allclose(external_wrench(J, M, tau_ext), F, rtol=1e-9, atol=1e-9)
+    plain = np.linalg.solve(J @ J.T, J @ tau_ext)
+    assert np.max(np.abs(plain - F)) > 1e-2  # (the case tells the two apart)
+
+
+def test_the_force_torque_sensors_filter_is_the_discrete_first_order_lag_of_the_raw_reading():
+    """The filtered reading against the recurrence y_k = y_(k-1) + Ts/(tau + Ts) (u_k - y_(k-1)),
+    y_0 = u_0, run by hand over the unfiltered reading u of the same run (the sensor is not in the
+    loop, so the motion is the same), tau = 0.02 s and Ts = 5 ms (a = 0.2; Ts/tau would be 0.25)."""
+    tau, Ts = 0.02, 0.005
+    s = _pose_step(force_sensor=ForceSensorConfig())
+    raw = simulate(with_changes(s, {"duration": 0.6}))["F_sensor"]
+    filtered = simulate(with_changes(s, {"duration": 0.6, "force_sensor.filter_time_constant_s": tau}))["F_sensor"]
+    a = Ts / (tau + Ts)
+    y = [raw[0]]
+    for u in raw[1:]:
+        y.append(y[-1] + a * (u - y[-1]))
+    np.testing.assert_allclose(filtered, np.array(y), rtol=1e-9, atol=1e-9 * np.max(np.abs(raw)))
+    assert np.max(np.abs(filtered - raw)) > 0.5  # (the wrench's step is filtered)
+
+
+@pytest.mark.parametrize("lam", [0.4, 0.7])
+def test_the_force_loops_fractional_integral_of_a_constant_error_is_ts_to_the_lambda_times_the_weights_sum(lam):
+    """kp = 0, a constant error e (no limiter on the way): the offset after k + 1 samples is
+    ki e Ts^lambda sum_(j <= k) w_j = ki e Ts^lambda Gamma(k + 1 + lambda)/(Gamma(1 + lambda) Gamma(k + 1))
+    (the weights' sum in closed form), close to ki e t^lambda/Gamma(1 + lambda), Riemann-Liouville's
+    integral of a step (t = (k + 1) Ts). At lambda < 1, Ts^lambda and Ts differ: 0.01^0.4 = 0.16."""
+    Ts, ki, e, k = 0.01, 0.5, 2.0, 400
+    loop = ForceLoop(setpoint=e, kp=0.0, ki=ki, lam=lam, Ts=Ts, max_speed=1e9, max_offset=1e9, memory=10_000)
+    for _ in range(k + 1):
+        offset = loop.step(0.0)
+    exact = ki * e * Ts**lam * math.exp(math.lgamma(k + 1 + lam) - math.lgamma(1 + lam) - math.lgamma(k + 1))
+    assert offset == pytest.approx(exact, rel=1e-10)
+    assert offset == pytest.approx(ki * e * fractional_integral_of_step(lam, (k + 1) * Ts), rel=5e-3)

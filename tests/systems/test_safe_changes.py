@@ -303,3 +303,29 @@ def test_the_observed_energy_of_a_sinusoidal_run_is_the_predicted_energy_per_cyc
         g = r.gains
         C = sampled_law(g.K_effective, g.D, g.HD, r.law.filter.frequency_response([w])[0], w, r.Ts)
         assert measured > 0 and measured == pytest.approx(energy_per_cycle(C, X, w, r.Ts), rel=1e-3), (f, measured)
+
+
+def test_the_tank_pays_a_stiffening_and_a_softening_back_pays_it_in_full_at_a_standing_error():
+    """The tank system alone, its error fixed at e (e_dot = 0: no dissipation): stiffening k 500 ->
+    5000 N/m costs e^T dK e / 2 = 0.5 4500 |e|^2 = 1.125 J, and softening back 5000 -> 500 returns
+    exactly that (the spring's energy back to the tank), so the tank ends where it started."""
+    from pydrake.systems.analysis import Simulator
+
+    from kdhd_drake.systems.gain_schedule import TankedGainSchedule
+
+    sc = dataclasses.replace(_at_rest(**{"controller.law": "KD", "controller.k_P": [500.0] * 3}),
+                             schedule=[GainChange(t=0.2, transition_s=0.1, k_P=[5000.0] * 3),
+                                       GainChange(t=0.6, transition_s=0.1, k_P=[500.0] * 3)])
+    r = resolve(sc)
+    tank = TankedGainSchedule(r.schedule, r.Ts, initial_J=10.0, min_J=0.0, max_J=100.0)
+    ctx = tank.CreateDefaultContext()
+    e = np.array([0.01, -0.02, 0.0])
+    tank.GetInputPort("error").FixValue(ctx, e)
+    tank.GetInputPort("error_dot").FixValue(ctx, np.zeros(3))
+    sim = Simulator(tank, ctx)
+    sim.AdvanceTo(0.5)
+    cost = 0.5 * 4500.0 * float(e @ e)
+    assert tank.GetOutputPort("tank").Eval(ctx)[0] == pytest.approx(10.0 - cost, rel=1e-9)
+    sim.AdvanceTo(1.0)
+    energy, s, _ = tank.GetOutputPort("tank").Eval(ctx)
+    assert s == 1.0 and energy == pytest.approx(10.0, rel=1e-9)

@@ -3,11 +3,11 @@ commands checked, counted and applied; the watchdog; lock-step or the wall clock
 
 from __future__ import annotations
 
-import collections
 import time
 
 import numpy as np
 
+from .driver_state import DriverState
 from .messages import bus_setup
 from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, recover_channel, status_channel, utime_of, wall_utime
 
@@ -91,7 +91,6 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                                 command_expiry_s=command_expiry_s, lockstep_wait_s=lockstep_wait_s)
     prefix, gravity_by = driver.channel_prefix, driver.gravity_by
     expiry_us, lockstep_wait_s = driver.command_expiry_s * 1e6, driver.lockstep_wait_s
-    min_rate = driver.min_command_success_rate
     internal = DrakeLcm("memq://")  # the diagram's own bus: only checked commands reach it
     side, status_pub = _robot_diagram(r, internal, prefix, msgs, gravity_by)
     plant = side.robot.plant
@@ -119,8 +118,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     # A health fault (a joint at its limit, a loop opened) puts the robot in a reflex: safe, its
     # status still published, commands refused until an error recovery (any message on
     # PREFIX_RECOVER, as the driver's automatic error recovery), as a real robot does.
-    reflex = {"on": False, "recover": False}
-    bus.Subscribe(recover_channel(prefix), lambda data: reflex.update(recover=True))
+    state = DriverState(expiry_us, driver.min_command_success_rate, ages_from_utime=msgs.wall_clock_commands and not lockstep)
+    bus.Subscribe(recover_channel(prefix), lambda data: state.ask_recovery())
     bus.SubscribeAllChannels(on_other)
     internal.Subscribe(status_channel(prefix), lambda data: outbox.append(data))
     sent_at, sent_wall = {}, []  # t_k's utime -> when its status was first sent; (wall utime, t_k's utime)
@@ -132,23 +131,16 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             return cmd.utime
         i = bisect.bisect_right(sent_wall, (cmd.utime, float("inf"))) - 1
         return sent_wall[i][1] if i >= 0 else None
-    safe, last_valid_k, started = False, -1, False
-    held_since = [None]  # the held command's age is counted from this (the driver's clock, us)
     applied = {}  # lock-step: utime -> the bytes applied for it (a repeated status's second answer is the same)
-    recent = collections.deque(maxlen=100)  # a new valid command in each of the last 100 cycles
 
-    def held_age_us():
-        """How old the held command is, as the driver counts: lock-step on the robot's clock; in real
-        time the Panda's from its utime (the wall clock when sent), the iiwa's since it arrived."""
-        if held_since[0] is None:
-            return 0.0
-        return (utime_of(t_now[0]) if lockstep else wall_utime()) - held_since[0]
+    def driver_now_us():
+        """The driver's clock: lock-step the robot's; in real time the wall's."""
+        return utime_of(t_now[0]) if lockstep else wall_utime()
 
     def checked_commands(expected_utime):
         """The commands waiting in the inbox that pass the checks, (arrival, message, bytes) each;
         the others counted by reason. ``expected_utime``: lock-step's (the status answered); in
         real time any valid command is taken, the newest arrival last (the drivers' rule)."""
-        nonlocal safe
         while inbox:
             arrived, data = inbox.pop(0)
             try:
@@ -160,14 +152,14 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
             if reason and lockstep and applied.get(cmd.utime) == data:
                 log.repeats += 1  # (the answer to a status repeated while the robot waited: applied already)
                 continue
-            if reason is None and reflex["on"]:
+            if reason is None and state.in_reflex:
                 reason = "in a reflex (an error recovery is needed)"
             if reason:
                 log.reject(reason, t)
-                if msgs.drops_held_on_expired and reason.startswith("stale utime (more than") and started and not safe:
+                if msgs.drops_held_on_expired and reason.startswith("stale utime (more than") and state.started and not state.safe:
                     # The Franka driver takes it, finds it expired and drops it with the one it held.
-                    held_since[0] = None
-                    safe = make_safe(t, "an expired command: the held one dropped with it (as the Franka driver), "
+                    state.drop_held()
+                    make_safe(t, "an expired command: the held one dropped with it (as the Franka driver), "
                                         f"gravity and joint damping {safe_damping:g} until a new one")
                 continue
             over = np.flatnonzero(np.abs(np.asarray(cmd.joint_torque)) > effort_limits)
@@ -178,61 +170,56 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                                           f"({np.round(np.asarray(cmd.joint_torque)[over], 3).tolist()} against "
                                           f"{effort_limits[over].tolist()}): saturated"))
             u = answers(cmd)
-            if started and u is not None and u not in answered:  # (the first answer waits for the controller to start)
+            if state.started and u is not None and u not in answered:  # (the first answer waits for the controller to start)
                 log.latency_s.append(arrived - sent_at.get(u, arrived))  # status sent -> its first command here
             if u is not None:
                 answered.setdefault(u, arrived)
             if lockstep:
                 applied[cmd.utime] = data
-                held_since[0] = utime_of(t_now[0])
-            else:
-                held_since[0] = cmd.utime if msgs.wall_clock_commands else wall_utime()
             yield arrived, cmd, data
 
     def make_safe(t, why):
-        """The safe state (the watchdog's, a reflex's): zero effort and joint damping, logged; True (safe)."""
+        """The safe state (the watchdog's, a reflex's): zero effort and joint damping, logged."""
         forward(msgs.zero_command(nq, utime_of(t_now[0])).encode())
         for j in actuated:
             j.SetDamping(plant_ctx, safe_damping)
         log.events.append((t, why))
-        return True
+        state.safe = True
 
     def resume(t):
         """A valid command in the safe state: the normal damping back, control resumed (not safe)."""
         for j, c in zip(actuated, normal_damping):
             j.SetDamping(plant_ctx, c)
         log.events.append((t, "a valid command: control resumed"))
-        return False
+        state.safe = False
 
     def forward(cmd_bytes):
         internal.Publish(command_channel(prefix), cmd_bytes)
         internal.HandleSubscriptions(0)
 
-    def take(data, k):
-        """A valid command: forwarded to the plant's receiver (held there until the next), control
+    def take(cmd, data, k):
+        """A valid command: held (forwarded to the plant's receiver until the next), control
         resumed if the robot was holding itself."""
-        nonlocal safe, last_valid_k
-        last_valid_k = k
+        state.hold(cmd.utime, driver_now_us(), k)
         forward(data)
-        if safe:
-            safe = resume(t_now[0])
+        if state.safe:
+            resume(t_now[0])
 
     def watchdog(t):
         """The held command expired: the robot holds itself (the drivers' gravity compensation and
         damping) until a new one comes."""
-        nonlocal safe
-        if started and not safe and held_age_us() > expiry_us:
-            safe = make_safe(t, f"watchdog: the held command expired ({held_age_us() * 1e-3:.1f} ms old, command_expiry = "
-                                f"{expiry_us * 1e-3:g} ms): zero effort and joint damping {safe_damping:g}")
+        now = driver_now_us()
+        if state.expired(now):
+            make_safe(t, f"watchdog: the held command expired ({state.held_age_us(now) * 1e-3:.1f} ms old, command_expiry = "
+                         f"{expiry_us * 1e-3:g} ms): zero effort and joint damping {safe_damping:g}")
 
     faults = []
     if side.observer is not None:
         side.observer.faults = faults
 
     def reflex_now(t, why):
-        nonlocal safe
-        reflex["on"] = True
-        safe = make_safe(t, f"reflex: {why}; zero effort and joint damping {safe_damping:g}, "
+        state.enter_reflex()
+        make_safe(t, f"reflex: {why}; zero effort and joint damping {safe_damping:g}, "
                             "commands refused until an error recovery")
 
     def advance(target):
@@ -250,9 +237,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     before = min(1e-6 * Ts, 0.5 * (r.plant_step or Ts))
     for k in range(n):
         t = t_now[0] = k * Ts
-        if reflex["on"] and reflex["recover"]:  # the error recovery: the check on again, commands accepted
-            reflex.update(on=False, recover=False)
-            recent.clear()
+        if state.recover():  # the error recovery: the check on again, commands accepted, the window afresh
             if side.observer is not None:
                 side.observer.muted = False
             log.events.append((t, "error recovery: commands accepted again"))
@@ -264,8 +249,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         utime = utime_of(t)
         # libfranka's robot mode: kMove while controlled (holding itself after an expired command is
         # still the driver's control), kReflex after a fault until its recovery, kIdle before the start.
-        mode = "idle" if not started else ("reflex" if reflex["on"] else "move")
-        status = msgs.stamp_status(outbox[-1], utime, lockstep, mode, (sum(recent) / len(recent)) if recent else 0.0)
+        status = msgs.stamp_status(outbox[-1], utime, lockstep, state.mode, state.success_rate())
         outbox.clear()
         sent_at[utime] = time.perf_counter()
         if msgs.wall_clock_commands and not lockstep:
@@ -276,7 +260,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         # Waiting: for the first command long; in lock-step for each command; in the safe state
         # briefly (a restarted controller answers the repeated status).
         # In real time the clock follows the wall's, safe or not: no wait (commands are taken as they come).
-        wait = start_timeout_s if not started else (lockstep_wait_s if lockstep and not safe else (0.05 if safe and lockstep else 0.0))
+        wait = (start_timeout_s if not state.started else
+                (lockstep_wait_s if lockstep and not state.safe else (0.05 if state.safe and lockstep else 0.0)))
         deadline = time.perf_counter() + wait
         repeat_at = time.perf_counter() + 0.02
         got = None
@@ -290,9 +275,9 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                 break
             bus.HandleSubscriptions(1)  # (wakes as a message comes: the queue is emptied at once)
         if got is not None:
-            started = True
-            take(got[2], k)
-        elif started and lockstep:
+            state.started = True
+            take(got[1], got[2], k)
+        elif state.started and lockstep:
             log.missed_deadlines += 1
             if log.missed_deadlines <= 5:
                 log.events.append((t, "no valid command for this sample: the last one held"))
@@ -312,17 +297,15 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                     if bus.wait(step_deadline - now):  # (woken as a message comes: its arrival is its time)
                         bus.HandleSubscriptions(0)
                     for _, cmd, data in checked_commands(None):
-                        take(data, k)
+                        take(cmd, data, k)
                 watchdog(t + (j - 1) * h)
                 if j < steps:
                     advance(t + j * h - before)
-        if started and not reflex["on"]:  # (the rate of valid commands over the last 100 cycles, as the Franka's)
-            recent.append(last_valid_k == k)
-            if min_rate > 0 and len(recent) == recent.maxlen and sum(recent) / len(recent) < min_rate:
-                reflex_now(t, f"communication_constraints_violation (control_command_success_rate "
-                              f"{sum(recent) / len(recent):.2f} < {min_rate:g} over the last {recent.maxlen} cycles)")
+        if state.end_cycle(k):  # (the rate of valid commands over the last 100 cycles, as the Franka's)
+            reflex_now(t, f"communication_constraints_violation (control_command_success_rate {state.success_rate():.2f} < "
+                          f"{state.min_success_rate:g} over the last {state.recent.maxlen} cycles)")
         if progress and k % 200 == 0:
-            print(f"robot: t = {t:.3f} s{' (safe)' if safe else ''}", flush=True)
+            print(f"robot: t = {t:.3f} s{' (safe)' if state.safe else ''}", flush=True)
     bus.close()
     advance(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, n * Ts
