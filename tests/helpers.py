@@ -94,3 +94,13 @@ def static_displacement_by_hand(law, k_P, R_WP, F, n=10, Ts=0.005, m=5.0, psi=1.
         HD = principal_to_world(half_damping_from_psi(np.asarray(k_P), m, psi), R_WP)
         K = K + gl_weight_sum(0.5, n) / math.sqrt(Ts) * HD
     return np.linalg.solve(K, F)
+
+
+def set_top_level(text: str, key: str, value) -> str:
+    """A scenario's YAML text with the top-level ``key`` set to ``value``: its line replaced, or
+    one added (a key written twice is refused by the loader)."""
+    import re
+
+    line = f"{key}: {value}"
+    new, count = re.subn(rf"(?m)^{re.escape(key)}:.*$", line, text)
+    return new if count else text.rstrip("\n") + f"\n{line}\n"

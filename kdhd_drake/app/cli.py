@@ -12,7 +12,7 @@ import functools
 import sys
 from pathlib import Path
 
-from ..core.errors import ConfigError, SimulationHealthError, WorkspaceError
+from ..core.errors import ConfigError, SimulationHealthError, UnstableGainsError, WorkspaceError
 
 # What an interrupted command leaves behind (every file is written whole or not at all).
 INTERRUPTED = {
@@ -76,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--extrapolate", action="store_true",
                    help="run twice (plant step h and h/2, or CENIC accuracy a and a/10) and report every metric "
                         "extrapolated to the limit with its error estimate (in metrics.json)")
+    r.add_argument("--strict", action="store_true",
+                   help="refuse to run gains the linear analysis at the start pose finds unstable (the start gains or a "
+                        "scheduled set; without it each is a warning, and in metrics.json)")
     rp = sub.add_parser("reproduce", help="reproduce the paper's case studies into a folder")
     rp.add_argument("--out", default="results", help="output folder (default: results)")
     rp.add_argument("--jobs", type=_positive_int, default=None, help="parallel runs (default: all cores)")
@@ -147,6 +150,14 @@ def build_parser() -> argparse.ArgumentParser:
                                 "interactive page (k_P[i], k_R[i], zeta, psi, law, alpha, n), each change blended in (docs: the bus)")
             b.add_argument("--transition", type=float, default=0.2, metavar="SECONDS",
                            help="with --live-gains: each change blended in over this (0: at once)")
+            b.add_argument("--automatic-error-recovery", action="store_true",
+                           help="answer a reflex the robot reports (robot_mode kReflex) with an error recovery on PREFIX_RECOVER, "
+                                "as libfranka's automaticErrorRecovery (without it the reflex is reported, and the program exits 4)")
+    rc = sub.add_parser("recover", help="send the robot on the bus an error recovery after a reflex (a message on PREFIX_RECOVER)")
+    rc.add_argument("scenario", help="the scenario YAML file the robot runs (its driver names the channels)")
+    rc.add_argument("--lcm", default=None, metavar="URL", help="LCM URL (default: UDP multicast with ttl=0)")
+    rc.add_argument("--channel-prefix", default=None, help="as the robot's (default: the scenario's driver)")
+    rc.add_argument("--messages", choices=("iiwa", "panda"), default=None, help="as the robot's (default: the scenario's driver)")
     rp = sub.add_parser("replay", help="a session recorded on the bus (--record) fed to the scenario's controller offline")
     rp.add_argument("log", help="the LCM log (kdhd-drake robot/controller --record FILE, or lcm-logger's)")
     rp.add_argument("scenario", help="the scenario YAML file the session ran")
@@ -176,13 +187,27 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _warning_line(message, category, filename, lineno, line=None) -> str:
+    """A warning of ours as one line (kdhd-drake: warning: ...), others as Python writes them."""
+    import warnings
+
+    from ..core.errors import ScenarioWarning, StartPoseWarning
+
+    if issubclass(category, (ScenarioWarning, StartPoseWarning)):
+        return f"kdhd-drake: warning: {message}\n"
+    return warnings._formatwarning_orig(message, category, filename, lineno, line)  # noqa: SLF001
+
+
 def main(argv=None) -> int:
+    import warnings
+
+    warnings.formatwarning = _warning_line  # (warnings keeps its own in _formatwarning_orig)
     args = build_parser().parse_args(argv)
     try:
         if args.command == "run":
             from .runner import run_scenario_file
 
-            out = run_scenario_file(args.scenario, args.out, extrapolate=args.extrapolate)
+            out = run_scenario_file(args.scenario, args.out, extrapolate=args.extrapolate, strict=args.strict)
             print(f"wrote {out}")
         elif args.command == "reproduce":
             from .reproduce import reproduce
@@ -212,7 +237,9 @@ def main(argv=None) -> int:
             print(f"wrote {args.out}/modes.md, impedance.png")
         elif args.command in ("robot", "controller"):
             from ..scenario.schema import load_scenario
-            from .bridge import DEFAULT_LCM_URL, run_controller, run_robot
+            from .bus.controller import run_controller
+            from .bus.robot import run_robot
+            from .bus.transport import DEFAULT_LCM_URL
 
             if args.out:
                 from .outputs import check_writable_dir
@@ -227,9 +254,22 @@ def main(argv=None) -> int:
             else:
                 summary = run_controller(scenario, url, args.lockstep, args.out, args.channel_prefix, until_s=args.until,
                                          messages=args.messages, gravity_by=args.gravity_by, record=args.record,
-                                         live_gains=args.live_gains, transition_s=args.transition)[1]
+                                         live_gains=args.live_gains, transition_s=args.transition,
+                                         recover=args.automatic_error_recovery)[1]
             print(f"{args.command}: {summary['samples']} samples, {summary['missed_deadlines']} missed deadlines, "
                   f"rejected {summary['rejected'] or 'none'}" + (f"; wrote {args.out}" if args.out else ""))
+            if summary.get("robot_reflexes"):
+                print(f"controller: the robot reported {summary['robot_reflexes']} reflex(es), {summary['statuses_in_reflex']} "
+                      f"statuses in a reflex ({summary['recoveries_sent']} error recoveries sent)", file=sys.stderr)
+                if not args.automatic_error_recovery:
+                    return 4
+        elif args.command == "recover":
+            from ..scenario.schema import load_scenario
+            from .bus.controller import send_recovery
+            from .bus.transport import DEFAULT_LCM_URL
+
+            channel = send_recovery(load_scenario(args.scenario), args.lcm or DEFAULT_LCM_URL, args.channel_prefix, args.messages)
+            print(f"recover: sent an error recovery on {channel}")
         elif args.command == "replay":
             from ..scenario.schema import load_scenario
             from .bus.replay import replay
@@ -279,7 +319,7 @@ def main(argv=None) -> int:
                 print(write_sdf(out / name, leg_inertia=leg))
             print(write_urdf(out / URDF_NAME))
             print(stewart.write_sdf(out / stewart.SDF_NAME))
-    except (ConfigError, WorkspaceError) as err:
+    except (ConfigError, WorkspaceError, UnstableGainsError) as err:
         print(f"kdhd-drake: error: {err}", file=sys.stderr)
         return 2
     except SimulationHealthError as err:

@@ -81,6 +81,35 @@ def linear_loop(scenario, M_x=None):
     return closed_loop(M_x, controller, r.Ts, r.plant_step if r.robot.stepped_plant_in_analysis else 0.0), M_x
 
 
+def unstable_modes(r, M_x=None) -> list[str]:
+    """The sampled loop of the resolved scenario ``r`` linearised at its start pose, for the start
+    gains and for every gain set its schedule reaches: one line for each set with a mode outside the
+    unit circle (|z| >= 1), naming the set, the mode (|z|, frequency, damping) and the coordinate it
+    moves most; [] when every set is stable there, or for a robot that gives no inertia."""
+    if M_x is None:
+        M_x = r.robot.inertia_at(r.reference.value(0.0).ravel(), plant_config=r.scenario.plant_config)
+    if M_x is None:
+        return []
+    task = r.robot.kinematics.task
+    step = r.plant_step if r.robot.stepped_plant_in_analysis else 0.0
+    sets = [("the start gains", r.gains)]
+    if r.schedule is not None:
+        sets += [(f"schedule[{i}] (from t = {t:g} s)", g) for i, (t, _, g) in enumerate(r.schedule.changes)]
+    out = []
+    for name, gains in sets:
+        loop = closed_loop(M_x, controller_state_space(gains, r.law.filter, task.num_e), r.Ts, step)
+        z, V = np.linalg.eig(loop.A)
+        worst = int(np.argmax(np.abs(z)))
+        if abs(z[worst]) < 1.0:
+            continue
+        s = np.log(z[worst]) / r.Ts
+        axis = task.error_components[int(np.argmax(np.abs(V[:loop.dim, worst])))]
+        out.append(f"{name}: unstable at the start pose (the sampled loop linearised: a mode of |z| = {abs(z[worst]):.4g} "
+                   f"> 1, {abs(s.imag) / (2 * math.pi):.3g} Hz, growing {s.real:.3g} 1/s, mostly along {axis}); "
+                   "the run will not settle: lower the stiffness or raise the sample rate (kdhd-drake impedance lists every mode)")
+    return out
+
+
 def rule_mode(r, lam: float):
     """(natural frequency [rad/s], damping ratio) the tuning rule gives one axis of unit mass and
     stiffness ``lam`` under the resolved scenario ``r``'s sampled law and filter (Table 2's zeta and

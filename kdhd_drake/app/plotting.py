@@ -22,11 +22,12 @@ def _task(sig):
 
 
 def _coordinate(j, sig):
-    """(axis label, scale) of task coordinate j: mm for a translation, degrees for a rotation."""
+    """(axis label, scale) of task coordinate j: mm for a translation, mrad for a rotation (the
+    units of the run's summary and metrics.json)."""
     task = _task(sig)
     name = task.error_components[j]
     if task.rotational[j]:  # a component of the rotation vector of R R_start^T, not an RPY angle
-        return f"rot. vector {name} - start [deg]", 180.0 / np.pi
+        return f"rot. vector {name} - start [mrad]", 1e3
     return f"{name}$_W$ - start [mm]", 1e3
 
 
@@ -90,7 +91,8 @@ def plot_actuation_forces(runs, path, title=""):
 def plot_run(sig, path):
     """One scenario: task coordinates (left) and actuation forces (right)."""
     ne, nq = _task(sig).num_e, sig["tau"].shape[1]
-    n = max(ne, nq)
+    force = "force" in sig.spec  # force tracking: one more panel, the force against its setpoint
+    n = max(ne + force, nq)
     fig, axes = plt.subplots(n, 2, figsize=(11, 2.35 * n), sharex=True, squeeze=False)
     x0 = sig["xd"][0]
     x_d, x = _displacement(sig, "xd", x0), _displacement(sig, "x", x0)
@@ -107,7 +109,14 @@ def plot_run(sig, path):
             ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)))
             ax.set_ylabel(_effort_label(j, sig))
         ax.grid(alpha=0.3)
-    for col, used in ((0, ne), (1, nq)):  # a column with fewer panels: no empty frame, its time axis on its last
+    if force:
+        ax = axes[ne, 0]
+        ax.plot(sig.t, sig["force"][:, 1], "k--", lw=1, label="setpoint")
+        ax.plot(sig.t, sig["force"][:, 0], color=LAW_COLORS.get(_label(sig)), label="measured")
+        ax.set_ylabel("force along\nthe direction [N]")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    for col, used in ((0, ne + force), (1, nq)):  # a column with fewer panels: no empty frame, its time axis on its last
         for j in range(used, n):
             axes[j, col].set_visible(False)
         axes[used - 1, col].xaxis.set_tick_params(labelbottom=True)

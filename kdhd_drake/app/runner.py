@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -55,17 +56,34 @@ def headline(metrics: dict, wall_s: float | None = None) -> str:
     coordinate the IAE and the steady-state error against the analytic one, per joint the peak
     effort, then the total effort and (with ``wall_s``) the run's speed against the wall clock."""
     def row(name, values, unit, fmt="{:.4g}"):
-        return f"  {name:34s} " + "  ".join(fmt.format(v) for v in values) + f"  [{unit}]"
+        return f"  {name:34s} " + " ".join(f"{fmt.format(v):>10s}" for v in values) + f"  [{unit}]"
 
     lines = [f"{metrics['scenario']} ({metrics['law']}), {metrics['duration_s']:g} s simulated"]
+    unstable = metrics.get("closed_loop_max_abs_z", 0.0) >= 1.0
+    force = metrics.get("force_tracking")
     for kind, unit in (("mm", "mm"), ("mrad", "mrad")):
         if f"iae_{kind}_s" not in metrics:
             continue
+        names = metrics.get(f"coordinates_{kind}", [])
+        if names:
+            lines.append(f"  {'(coordinate, W frame)':34s} " + " ".join(f"{n:>10s}" for n in names))
         lines.append(row("IAE", metrics[f"iae_{kind}_s"], f"{unit} s"))
         lines.append(row("largest error", metrics[f"e_max_{kind}"], unit))
         final = metrics["final_displacement_mm" if kind == "mm" else "final_rotation_mrad"]
         expected = metrics["static_displacement_expected_mm" if kind == "mm" else "static_rotation_expected_mrad"]
-        lines.append(row("steady-state error vs analytic", np.subtract(final, expected), unit, "{:+.3g}"))
+        if unstable:  # (no steady state to compare: the loop is unstable at the start pose)
+            lines.append(f"  {'steady-state error vs analytic':34s} none: the linearised loop is unstable "
+                         f"(|z| = {metrics['closed_loop_max_abs_z']:.4g})")
+            continue
+        error = [f"{v:+.3g}" for v in np.subtract(final, expected)]
+        if force is not None and kind == "mm":  # (along the force direction the force loop sets the position, not K)
+            error = ["force" if n in force["directions"] else v for n, v in zip(names, error)]
+        lines.append(f"  {'steady-state error vs analytic':34s} " + " ".join(f"{v:>10s}" for v in error) + f"  [{unit}]")
+    if force is not None:
+        settle = force["settling_time_s"]
+        lines.append(f"  {'force along ' + str(force['direction_W']):34s} {force['final_N']:.4g} N against the setpoint "
+                     f"{force['setpoint_N']:.4g} N (error {force['final_N'] - force['setpoint_N']:+.3g} N; within 2% "
+                     + (f"from t = {settle:.3g} s)" if np.isfinite(settle) else "not reached)"))
     for unit in dict.fromkeys(metrics["tau_unit"]):
         peaks = [p for p, u in zip(metrics["tau_max"], metrics["tau_unit"]) if u == unit]
         lines.append(row("peak effort per joint", peaks, unit, "{:.4g}"))
@@ -99,6 +117,12 @@ def run_metrics(sig) -> dict:
     if np.any(rotational):
         out.update(e_max_mrad=parts["e_max"][1], iae_mrad_s=parts["iae"][1], iae_total_mrad_s=float(np.sum(iae[rotational])) * 1e3,
                    final_rotation_mrad=parts["final"][1], static_rotation_expected_mrad=parts["expected"][1])
+    names = list(sig.resolved.robot.kinematics.task.error_components)
+    out["coordinates_mm"] = [n for n, r in zip(names, rotational) if not r]
+    if np.any(rotational):
+        out["coordinates_mrad"] = [n for n, r in zip(names, rotational) if r]
+    if s.force is not None:  # force tracking: the force against its setpoint along its direction
+        out["force_tracking"] = force_tracking_metrics(sig, out["coordinates_mm"])
     out.update(sig.resolved.robot.run_metrics(sig))
     loop = linear_loop(sig.resolved, sig.start_inertia) if sig.start_inertia is not None else None
     if loop is not None:  # the sampled loop linearised at the start pose: < 1 is stable there
@@ -115,6 +139,23 @@ def run_metrics(sig) -> dict:
         out["table3"] = table3_metrics(sig.t, sig["xd"], sig["x"], sig["tau"], s.trajectory.t_ramp,
                                        s.trajectory.t_stop, float(np.max(np.abs(s.trajectory.displacement_W))))
     return out
+
+
+def force_tracking_metrics(sig, translation_names) -> dict:
+    """Under force control: the force measured along the direction at the end against its
+    setpoint, when it last entered a 2% band of the setpoint (the settling time; nan if it did
+    not), and the translation coordinates the direction moves (where the position error is the
+    force loop's, not the impedance's)."""
+    f = sig.scenario.force
+    measured, setpoint = sig["force"][:, 0], sig["force"][:, 1]
+    outside = np.flatnonzero(np.abs(measured - setpoint) > 0.02 * abs(f.setpoint))
+    settle = float(sig.t[outside[-1] + 1]) if outside.size and outside[-1] + 1 < len(sig.t) else (
+        float(sig.t[0]) if not outside.size else float("nan"))
+    d = np.asarray(f.direction_W, dtype=float)
+    d = d / np.linalg.norm(d)
+    axes = [n for n, c in zip(("x", "y", "z"), d) if abs(c) > 1e-9 and n in translation_names]
+    return {"setpoint_N": float(f.setpoint), "final_N": float(measured[-1]), "settling_time_s": settle,
+            "direction_W": [float(v) for v in d], "directions": axes}
 
 
 def scalar_metrics(metrics: dict) -> dict:
@@ -200,17 +241,37 @@ def _run_label(s) -> str:
     return f"plant step {h:g} s" if h > 0 else f"cenic accuracy {s.simulator_config.accuracy:g}"
 
 
-def run_scenario_file(path, out_dir, extrapolate: bool = False) -> Path:
-    """``kdhd-drake run``: load, simulate (twice with ``extrapolate``: at h and h/2), write."""
+def stability_warnings(scenario, strict: bool = False) -> list[str]:
+    """The linear analysis before a run (:func:`~kdhd_drake.app.frequency.unstable_modes`, for the
+    start gains and every scheduled set), each finding printed as a warning; with ``strict`` the
+    first refuses the run (UnstableGainsError) before anything is simulated or written."""
+    from ..core.errors import UnstableGainsError
+    from ..scenario.resolve import resolve
+    from .frequency import unstable_modes
+
+    found = unstable_modes(resolve(scenario))
+    if found and strict:
+        raise UnstableGainsError(found[0] + " (refused: --strict)")
+    for line in found:
+        print(f"kdhd-drake: warning: {line}", file=sys.stderr)
+    return found
+
+
+def run_scenario_file(path, out_dir, extrapolate: bool = False, strict: bool = False) -> Path:
+    """``kdhd-drake run``: load, check the gains' stability (:func:`stability_warnings`), simulate
+    (twice with ``extrapolate``: at h and h/2), write."""
     check_writable_dir(out_dir)  # fail before simulating if the folder is unusable (and create nothing yet)
     import time
 
     scenario = load_scenario(path)
+    warnings = stability_warnings(scenario, strict)
     start = time.perf_counter()
     sig = simulate(scenario)
     wall = time.perf_counter() - start
     fine = simulate(refined(scenario)) if extrapolate else None
     metrics = run_and_extrapolated_metrics(sig, fine)
+    if warnings:
+        metrics["warnings"] = warnings
     out = write_run(sig, out_dir, metrics)
     print(headline(metrics, wall))
     if fine is not None:

@@ -24,8 +24,16 @@ class WorkspaceError(KdhdError, ValueError):
     """A platform position is outside the workspace or too close to a singularity."""
 
 
+class UnstableGainsError(KdhdError, ValueError):
+    """The linear analysis before a run found gains the robot cannot hold stably (``--strict``)."""
+
+
 class SimulationHealthError(KdhdError, RuntimeError):
     """A running simulation crossed a health threshold (closure, rotation, NaN)."""
+
+
+class ScenarioWarning(UserWarning):
+    """A scenario that sets two keys of which one is not used: which one wins, said."""
 
 
 class StartPoseWarning(UserWarning):

@@ -261,7 +261,8 @@ class Serial:
     coordinates: str = documented("schoenflies", doc=(
         "The task space: `translation` (x, y, z), `schoenflies` (x, y, z and the yaw about z_W) or `pose` (orientation and position)."))
     q_guess: list[float] = documented(factory=list, doc=(
-        "Joint positions to start the inverse kinematics of the start pose from (rad or m per joint); empty: zeros."))
+        "Joint positions to start the inverse kinematics of the start pose from (rad or m per joint); empty: 0.3 each, or, "
+        "where that ends beyond a joint's limit, the middle of each joint's range."))
     nullspace: NullSpaceConfig = documented(factory=NullSpaceConfig, doc="The null-space term of a redundant arm (a section).")
 
 
@@ -357,10 +358,34 @@ class SerialRobot(Robot):
         guess = self.serial.q_guess or [0.3] * kin.num_q
         if len(guess) != kin.num_q:
             raise ConfigError(robot_key("q_guess"), self.serial.q_guess, f"{kin.num_q} joint positions")
-        q = kin.inverse(np.asarray(x_start, dtype=float), guess)
+        x_start = np.asarray(x_start, dtype=float)
+        try:
+            q = kin.inverse(x_start, guess)
+        except WorkspaceError:
+            q = None
+        if not self.serial.q_guess and (q is None or not self._within_limits(q)):
+            # No guess given, and the default one lands on a joint's limit (or nowhere): from the
+            # middle of every joint's range instead (a pose a 6- or 7-joint arm can move from).
+            lo, hi = self.position_limits
+            middle = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.3)
+            try:
+                q = kin.inverse(x_start, middle)
+            except WorkspaceError:
+                q = None
+        if q is None or not self._within_limits(q):
+            where = ("reaches no pose" if q is None else
+                     f"ends beyond a joint's limit (q = {np.round(q, 4).tolist()})")
+            raise ConfigError(robot_key("q_guess"), self.serial.q_guess or "empty",
+                              f"joint positions near the start pose {np.round(x_start, 4).tolist()} (the inverse kinematics "
+                              f"from it {where}; robot.coordinates = {self.serial.coordinates!r} is the task space it solves in)")
         if kin.redundant and not self.serial.nullspace.posture:
             kin.q_nullspace = q.copy()
         return q
+
+    def _within_limits(self, q) -> bool:
+        lo, hi = self.position_limits
+        with np.errstate(invalid="ignore"):
+            return bool(np.all((q > lo) & (q < hi)))
 
     def inertia_at(self, x_start, handles=None, plant_config=None):
         """Lambda = (J M^-1 J^T)^-1 at ``x_start`` (:func:`~kdhd_drake.core.task_inertia.task_space_inertia`),

@@ -114,7 +114,11 @@ def _principal_gains(controller, task, dc_gain) -> ImpedanceGains:
         R_WP = principal_frame_P(c)
         num_p = 3 if full_pose else num_e
         if len(c.k_P) != num_p:
-            raise ConfigError("k_P", c.k_P, f"{num_p} principal stiffnesses, one per {'translation' if full_pose else 'external coordinate'}")
+            names = getattr(task, "error_components", None)
+            space = (f" of the task space {getattr(task, 'name', '')} ({', '.join(names)}), which robot.coordinates chooses "
+                     "(translation, schoenflies or pose)") if names else ""
+            raise ConfigError("k_P", c.k_P, f"{num_p} principal stiffnesses, one per {'translation' if full_pose else 'external coordinate'}"
+                              + space)
         for name in ("d_P", "hd_P", "mass_P"):
             if getattr(c, name) and len(getattr(c, name)) != num_p:
                 raise ConfigError(name, getattr(c, name), f"{num_p} principal values, or nothing")
@@ -384,6 +388,7 @@ def _resolve(scenario: Scenario, check_reference: bool = True, capacity: int | N
     robot = make_robot(scenario)
     task = robot.kinematics.task
     tuning_inertia = Lambda_W = None
+    _say_which_wins(scenario)
     if c.auto_mass:
         scenario, tuning_inertia = _with_auto_masses(scenario, robot, task)
         c = scenario.controller
@@ -424,6 +429,42 @@ def _resolve(scenario: Scenario, check_reference: bool = True, capacity: int | N
     return ResolvedScenario(scenario=scenario, robot=robot, gains=gains, law=law, reference=reference,
                             plant_step=h, end_time=T, n_samples=n_samples, encoder=encoder, actuators=actuators,
                             tuning_inertia=tuning_inertia, tuning_Lambda_W=Lambda_W, schedule=schedule)
+
+
+def _written_controller_keys(scenario) -> set:
+    """The controller keys the scenario's file writes (empty for a scenario built in code)."""
+    source = scenario.__dict__.get("_source")
+    if not source:
+        return set()
+    from .migrate import load_plain
+
+    try:
+        data = load_plain(source[1]) or {}
+    except Exception:  # noqa: BLE001 - (the file was read once already: nothing to say here)
+        return set()
+    section = data.get("controller") if isinstance(data, dict) else None
+    return set(section) if isinstance(section, dict) else set()
+
+
+def _say_which_wins(scenario) -> None:
+    """A warning (ScenarioWarning) for two controller keys of which the scenario's file writes both
+    and one is not used: mass (or mass_P, inertia_R) beside auto_mass: true (the robot's inertia
+    wins), and a comparison beside explicit dampings (they win; the comparison gives the rest)."""
+    import warnings
+
+    from ..core.errors import ScenarioWarning
+
+    c, written = scenario.controller, _written_controller_keys(scenario)
+    if c.auto_mass and written & {"mass", "mass_P", "inertia_R"}:
+        keys = ", ".join(f"controller.{k}" for k in sorted(written & {"mass", "mass_P", "inertia_R"}))
+        warnings.warn(ScenarioWarning(f"controller.auto_mass: true replaces {keys} (the robot's task-space inertia at the "
+                                      "start pose wins; remove one)"), stacklevel=3)
+    explicit = sorted(written & {"d_P", "hd_P", "d_R", "hd_R"})
+    if "comparison" in written and c.comparison and explicit:
+        used = "nothing" if set(explicit) >= ({"d_P", "hd_P", "d_R", "hd_R"} if c.k_R else {"d_P", "hd_P"}) else \
+            "the dampings not given"
+        warnings.warn(ScenarioWarning(f"controller.comparison = {c.comparison!r} beside explicit {', '.join(explicit)}: the explicit "
+                                      f"dampings win, the comparison's zeta and psi give {used}"), stacklevel=3)
 
 
 def _with_auto_masses(scenario, robot, task):

@@ -112,11 +112,11 @@ class _Checker:
         # Any other type (e.g. Drake's Rgba): yaml_load_typed checks it.
 
     def value(self, node):
+        """The value as the file writes it (a list or a mapping as YAML's flow form, e.g. [3.0])."""
         if isinstance(node, yaml.ScalarNode):
             return _scalar(node)
-        if isinstance(node, yaml.SequenceNode):
-            return "a list"
-        return "a mapping"
+        text = yaml.safe_dump(yaml.safe_load(yaml.serialize(node)), default_flow_style=True).strip()
+        return text if len(text) <= 80 else text[:77] + "..."
 
     def check_scalar(self, node, tp, key):
         if not isinstance(node, yaml.ScalarNode):
@@ -172,9 +172,14 @@ class _Checker:
     def check_mapping(self, node, tp, fields, key, variant=None):
         if not isinstance(node, yaml.MappingNode):
             return self.fail(node, key, self.value(node), f"a mapping of {tp.__name__}'s keys")
+        seen = {}
         for k_node, v_node in node.value:
             name = _scalar(k_node)
             path = f"{key}.{name}" if key else str(name)
+            if name in seen:  # (YAML would keep the last silently)
+                self.fail(k_node, path, name, "each key once", f"{path} is written twice (line {seen[name]} and here): "
+                                                                "YAML would keep the last one; remove one")
+            seen[name] = k_node.start_mark.line + 1
             if name not in fields:
                 near = difflib.get_close_matches(str(name), list(fields), n=1, cutoff=0.6)
                 hint = f"did you mean {(key + '.') if key else ''}{near[0]}? " if near else ""
@@ -197,7 +202,12 @@ def check_yaml(text: str, schema, source: str = "<string>", prefix: str = "") ->
         raise YamlSchemaError(source, prefix, "broken YAML", "valid YAML", (mark.line + 1) if mark else 0,
                               (mark.column + 1) if mark else 0, f"not valid YAML: {detail}") from err
     if node is None:
-        return
+        if prefix:
+            return
+        raise YamlSchemaError(source, "the file", "empty" if not text.strip() else "comments only", "a mapping of scenario keys "
+                              "(e.g. name: ..., robot: !Puu3 {}, controller: {...}; every key may be left at its default, but "
+                              "the file must say at least one, or be {})", 1, 1,
+                              "the scenario file has no keys (empty or comments only): write {} for every default")
     _Checker(source).check(node, schema, prefix)
 
 

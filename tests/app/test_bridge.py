@@ -397,7 +397,8 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     s = tmp_path / "a.yaml"
     s.write_text(text + ("\nduration: 2.0\n" if kind == "iiwa" else ""))
     url = _url()
-    robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
+    robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot"), "--record", str(tmp_path / "robot.lcmlog")],
+                   tmp_path / "r.log")
     stop, sent = threading.Event(), {}
     vandal = threading.Thread(target=_stale_vandal, args=(url, kind, stop, sent), daemon=True)
     vandal.start()
@@ -405,11 +406,15 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
         time.sleep(0.3)
         ctrl = subprocess.run(EXE + ["controller", str(s), "--lcm", url, "--out", str(tmp_path / "ctrl")], capture_output=True,
                               text=True, timeout=300)
-        assert ctrl.returncode == 0, ctrl.stderr
         assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
     finally:
         stop.set()
         vandal.join(timeout=5)
+    # The controller exits 0, or 4 where the robot went into a reflex (the Panda's success rate below
+    # 0.5 over 100 cycles: a loaded machine can make the controller miss that many), which it reported.
+    robot_reflex = any(e["what"].startswith("reflex") for e in json.loads((tmp_path / "robot" / "robot_log.json").read_text())["events"])
+    assert ctrl.returncode == (4 if robot_reflex else 0), ctrl.stderr
+    assert robot_reflex == ("the robot reports a reflex" in ctrl.stderr), ctrl.stderr
     # Nothing stale applied, whatever the load: the plant never got a vandal's torques.
     _, effort, _ = _robot_signals(tmp_path)
     assert not np.any(np.all(effort == GARBAGE, axis=1)), "a stale command was applied"
@@ -433,15 +438,28 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     rejected = dict(log["rejected"])
     if any(e["what"].startswith("reflex") for e in faults):  # (the success rate fell under load: refused while in it)
         rejected.pop("in a reflex (an error recovery is needed)", None)
-    # Counted, each: the bus queues every message (the last few may come after the robot ended).
-    # Nothing of the controller's own is refused: in real time the drivers take the newest arrival.
+    # Counted, each that reached the robot: the garbage in the robot's own recording of the bus (UDP
+    # may lose a datagram under load; what came is in the recording), less those that came after its
+    # last check (the run had ended: neither applied nor counted, and said so). Nothing of the
+    # controller's own is refused: in real time the drivers take the newest arrival.
+    import lcm
+    from drake import lcmt_iiwa_command, lcmt_panda_command
+
+    command = lcmt_iiwa_command if kind == "iiwa" else lcmt_panda_command
+    commands = [command.decode(ev.data) for ev in lcm.EventLog(str(tmp_path / "robot.lcmlog"), "r") if ev.channel.endswith("_COMMAND")]
+    reached = sum(1 for c in commands if c.joint_torque and c.joint_torque[0] == GARBAGE)
     if kind == "iiwa":
         assert sent["not finite"] > 50
-        assert sent["not finite"] - 3 <= rejected.pop("a torque that is not finite") <= sent["not finite"]
+        counted, what = rejected.pop("a torque that is not finite"), sent["not finite"]
     else:
         assert sent["expired"] > 5 and sent["future"] > 5
-        counted = rejected.pop("stale utime (more than 0.1 s from the wall clock)")
-        assert sent["expired"] - 3 <= counted <= sent["expired"]
+        counted, what = rejected.pop("stale utime (more than 0.1 s from the wall clock)"), sent["expired"]
+    # (Under load a controller's own command can be older than 0.1 s when the robot reads it: refused
+    # for the same reason, so the count is at most every command that reached it.)
+    assert reached - log["unchecked_at_end"] <= counted <= len(commands) and reached <= what, (
+        counted, reached, log["unchecked_at_end"], what)
+    assert reached >= 0.5 * what  # (most of them reach it, whatever the load)
+    if kind == "panda":
         # Each dropped the held command (the robot holding itself until the controller's next),
         # and the future-stamped copies, taken, did not stop the controller's next from being taken.
         # (An expired command that comes while the robot already holds itself drops nothing: under
@@ -552,12 +570,13 @@ def test_panda_commands_are_checked_as_the_franka_driver_checks_them():
     assert "0.1 s" in m.validate(live, 7, now_utime=now)
 
 
-def _panda_status(q, utime) -> bytes:
-    """An lcmt_panda_status from its definition alone: the arm at rest at ``q``, its clocks at ``utime``."""
+def _panda_status(q, utime, robot_mode=2) -> bytes:
+    """An lcmt_panda_status from its definition alone: the arm at rest at ``q``, its clocks at
+    ``utime``, in ``robot_mode`` (libfranka's: 2 kMove, 4 kReflex)."""
     from drake import lcmt_panda_status
 
     m = lcmt_panda_status()
-    m.utime, m.num_joints, m.robot_utime = utime, 7, utime
+    m.utime, m.num_joints, m.robot_utime, m.robot_mode = utime, 7, utime, robot_mode
     for name in ("joint_velocity", "joint_position_desired", "joint_velocity_desired", "joint_acceleration_desired",
                  "joint_torque", "joint_torque_desired", "joint_torque_external"):
         setattr(m, name, [0.0] * 7)
@@ -925,3 +944,50 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
     # The second refused message's good key (k_P[1] = 3000) was rolled back with it: K_y stays the scenario's.
     K_y = data[:, header.index("gains_applied_K_y")]
     np.testing.assert_allclose(K_y, 1500.0, rtol=1e-12)  # (3000 if it leaked)
+
+
+@pytest.mark.parametrize("implementation", ["compiled", "python"])
+@pytest.mark.parametrize("recover", [False, True])
+def test_the_controller_reports_a_reflex_the_robot_reports_and_sends_the_recovery_when_asked(tmp_path, implementation, recover):
+    """A robot written from the message definitions alone (lock-step) reports kReflex (4) from
+    sample 20 to 59: the controller says so once, at sample 20, on stderr and in its log, counts the
+    40 statuses, logs the robot leaving it, and exits 4; with --automatic-error-recovery it sends an
+    error recovery on PANDA_RECOVER at once (and every 100 statuses while it lasts: once here) and
+    exits 0."""
+    from drake import lcmt_panda_command
+    from pydrake.lcm import DrakeLcm
+
+    from kdhd_drake.scenario.resolve import resolve
+
+    url = _url()
+    s = tmp_path / "arm.yaml"
+    s.write_text((SCENARIOS / "arm_pose_step.yaml").read_text().replace("controller:\n", f"controller:\n  implementation: {implementation}\n", 1))
+    r = resolve(load_scenario(s))
+    q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
+    n = 80
+    lcm, commands, recoveries = DrakeLcm(url), {}, []
+    lcm.Subscribe("PANDA_COMMAND", lambda d: commands.setdefault(lcmt_panda_command.decode(d).utime, True))
+    lcm.Subscribe("PANDA_RECOVER", lambda d: recoveries.append(len(commands)))
+    us = round(r.Ts * 1e6)
+    ctrl = subprocess.Popen(EXE + ["controller", str(s), "--lockstep", "--lcm", url, "--until", str((n - 1) * r.Ts), "--out",
+                                   str(tmp_path / "ctrl")] + (["--automatic-error-recovery"] if recover else []),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    STARTED.append(ctrl)
+    for k in range(n):
+        deadline = time.monotonic() + 60
+        while k * us not in commands:
+            assert time.monotonic() < deadline and ctrl.poll() is None, ctrl.communicate(timeout=10)
+            lcm.Publish("PANDA_STATUS", _panda_status(q, k * us, 4 if 20 <= k < 60 else 2))
+            lcm.HandleSubscriptions(20)
+    out, err = ctrl.communicate(timeout=60)
+    assert ctrl.returncode == (0 if recover else 4), out + err
+    assert err.count("the robot reports a reflex") == 1 and "t = 0.100 s" in err, err
+    bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    assert bridge["robot_reflexes"] == 1 and bridge["statuses_in_reflex"] == 40
+    events = [(e["t_s"], e["what"]) for e in bridge["events"]]
+    assert any(t == pytest.approx(20 * r.Ts) and "reports a reflex" in w for t, w in events), events
+    assert any(t == pytest.approx(60 * r.Ts) and "left its reflex" in w for t, w in events), events
+    for _ in range(20):
+        lcm.HandleSubscriptions(10)
+    assert bridge["recoveries_sent"] == (1 if recover else 0) and len(recoveries) == bridge["recoveries_sent"]
+    assert not recoveries or recoveries[0] == 21  # (sent with the answer to sample 20's status)

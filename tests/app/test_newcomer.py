@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 from conftest import SCENARIOS
+from helpers import set_top_level
 
 from kdhd_drake.app.cli import main
 
 
 def test_run_prints_the_headline_metrics_beside_the_analytic_steady_state(tmp_path, capsys):
     short = tmp_path / "b.yaml"
-    short.write_text((SCENARIOS / "case_b.yaml").read_text() + "\nduration: 2.0\n")
+    short.write_text(set_top_level((SCENARIOS / "case_b.yaml").read_text(), "duration", 2.0))
     assert main(["run", str(short), "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
     for words in ("IAE", "peak effort per joint", "total effort E_tot", "steady-state error vs analytic", "x real time"):
@@ -107,3 +108,141 @@ def test_without_a_cpp17_compiler_make_says_what_to_install():
                          text=True, timeout=60)
     assert run.returncode != 0
     assert "C++17 compiler" in run.stderr and "apt install g++" in run.stderr, run.stderr
+
+
+def _arm(tmp_path, name, text_edits=(), extra=""):
+    text = (SCENARIOS / "arm_pose_step.yaml").read_text()
+    for a, b in text_edits:
+        assert a in text
+        text = text.replace(a, b)
+    p = tmp_path / name
+    p.write_text(text + extra)
+    return p
+
+
+def test_unstable_gains_are_said_before_the_run_and_refused_with_strict(tmp_path, capsys):
+    """The Panda's step with k_P = 5000 N/m at Ts = 5 ms: the linear analysis at the start pose finds a
+    mode outside the unit circle; the run says so before it starts (which set, which mode), writes
+    it into metrics.json, prints no steady-state error as if it meant something, and the simulation
+    does not settle (its torques still swing by tens of N m at the end, where the shipped gains'
+    are still). With --strict nothing runs and nothing is written. The shipped gains: no warning."""
+    import json
+
+    stiff = _arm(tmp_path, "stiff.yaml", [("k_P: [1500.0, 1500.0, 1500.0]", "k_P: [5000.0, 5000.0, 5000.0]")])
+    assert main(["run", str(stiff), "--out", str(tmp_path / "strict"), "--strict"]) == 2
+    err = capsys.readouterr().err
+    assert "the start gains: unstable at the start pose" in err and "--strict" in err
+    assert not (tmp_path / "strict").exists()
+    assert main(["run", str(stiff), "--out", str(tmp_path / "o")]) == 0
+    captured = capsys.readouterr()
+    assert "kdhd-drake: warning: the start gains: unstable" in captured.err and "|z| = " in captured.err
+    assert "none: the linearised loop is unstable" in captured.out
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["closed_loop_max_abs_z"] > 1.0 and m["warnings"] and "unstable" in m["warnings"][0]
+    import csv
+
+    rows = list(csv.reader(open(tmp_path / "o" / "signals.csv")))
+    tau = np.array(rows[1:], dtype=float)[:, [i for i, h in enumerate(rows[0]) if h.startswith("tau_")]]
+    assert np.max(np.ptp(tau[-40:], axis=0)) > 10.0  # (the last 0.2 s: still swinging by > 10 N m)
+    assert main(["run", str(_arm(tmp_path, "ok.yaml")), "--out", str(tmp_path / "ok")]) == 0
+    assert "unstable" not in capsys.readouterr().err
+
+
+def test_a_schedule_to_unstable_gains_is_said_by_its_index_and_time(tmp_path, capsys):
+    from kdhd_drake.app.runner import stability_warnings
+    from kdhd_drake.scenario.schema import load_scenario
+
+    s = _arm(tmp_path, "sched.yaml", extra="\nschedule:\n  - {t: 2.5, transition_s: 0.2, k_P: [5000.0, 5000.0, 5000.0]}\n")
+    found = stability_warnings(load_scenario(s))
+    assert len(found) == 1 and found[0].startswith("schedule[0] (from t = 2.5 s): unstable"), found
+    assert "the start gains" not in capsys.readouterr().err
+
+
+def test_a_force_run_says_the_force_against_its_setpoint_and_no_position_error_along_it(tmp_path, capsys):
+    """force_press (20 N along -z_W on a wall): the summary gives the force at the end against the
+    setpoint (the contact force at rest is the setpoint: 20 N to 1e-3, the test of the force loop)
+    with its settling time, and the steady-state error only along x and y (z: "force"); the plot
+    has the force panel (one more row)."""
+    import json
+
+    short = tmp_path / "fp.yaml"
+    short.write_text(set_top_level((SCENARIOS / "force_press.yaml").read_text(), "duration", 6.0))
+    assert main(["run", str(short), "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.strip().startswith("force along"))
+    assert "against the setpoint 20 N" in line and "within 2% from t =" in line
+    steady = next(ln for ln in out.splitlines() if "steady-state error vs analytic" in ln).split()
+    assert steady[-2] == "force" and steady[-1] == "[mm]"
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    f = m["force_tracking"]
+    assert f["final_N"] == pytest.approx(20.0, rel=1e-3) and f["directions"] == ["z"] and 0 < f["settling_time_s"] < 6.0
+    assert m["coordinates_mm"] == ["x", "y", "z"]
+    from PIL import Image
+
+    h_force = Image.open(tmp_path / "o" / "plot.png").size[1]
+    plain = tmp_path / "cp.yaml"
+    plain.write_text(set_top_level((SCENARIOS / "contact_press.yaml").read_text(), "duration", 0.5))
+    assert main(["run", str(plain), "--out", str(tmp_path / "p")]) == 0
+    assert h_force > Image.open(tmp_path / "p" / "plot.png").size[1]  # (the force panel's row)
+
+
+def test_the_run_summary_labels_its_columns_with_the_coordinates(tmp_path, capsys):
+    short = _arm(tmp_path, "a.yaml", [("duration: 3.0", "duration: 0.3")])
+    assert main(["run", str(short), "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    labels = [ln.split() for ln in out if ln.strip().startswith("(coordinate, W frame)")]
+    assert [ln[-3:] for ln in labels] == [["x", "y", "z"], ["rx", "ry", "rz"]], out
+
+
+@pytest.mark.parametrize("text, words", [
+    ("", "no keys (empty or comments only)"),
+    ("# a comment, nothing else\n", "no keys (empty or comments only)"),
+    ("controller:\n  law: KD\n  law: KDHD\n", "controller.law is written twice (line 2 and here)"),
+    ("duration: [3.0]\n", "duration = '[3.0]': expected a number"),
+])
+def test_files_the_loader_refused_badly_now_say_what_is_wrong(tmp_path, capsys, text, words):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    assert main(["run", str(p), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "bad.yaml" in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_two_keys_of_which_one_wins_are_said(tmp_path, recwarn):
+    from kdhd_drake.core.errors import ScenarioWarning
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.schema import load_scenario
+
+    s = _arm(tmp_path, "w.yaml", [("controller:\n", "controller:\n  auto_mass: true\n  d_P: [100.0, 100.0, 100.0]\n")])
+    resolve(load_scenario(s))
+    said = [str(w.message) for w in recwarn if issubclass(w.category, ScenarioWarning)]
+    assert any("auto_mass: true replaces controller.inertia_R, controller.mass" in w for w in said), said
+    assert any("comparison = 'I' beside explicit d_P: the explicit dampings win" in w for w in said), said
+    recwarn.clear()
+    resolve(load_scenario(SCENARIOS / "arm_pose_step.yaml"))
+    assert not [w for w in recwarn if issubclass(w.category, ScenarioWarning)]
+
+
+def test_a_minimal_panda_scenario_runs_or_names_the_keys_that_fit_the_robot(tmp_path):
+    """!Serial {model: panda.urdf} with nothing else: its default coordinates (schoenflies) and a
+    3-vector k_P are refused naming robot.coordinates; with coordinates: pose the start pose's
+    inverse kinematics no longer ends at joint 4's limit (from the middle of each joint's range
+    when 0.3 rad each does): the start joints are inside every limit."""
+    from kdhd_drake.core.errors import ConfigError
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.schema import load_scenario_text
+
+    base = "robot: !Serial\n  model: panda.urdf\n  end_effector_frame: panda_tool\n{coords}controller:\n  k_P: [1500.0, 1500.0, 1500.0]\n"
+    with pytest.raises(ConfigError, match=r"robot\.coordinates"):
+        resolve(load_scenario_text(base.format(coords="")))
+    text = base.format(coords="  coordinates: pose\n") + "  k_R: [60.0, 60.0, 20.0]\n  inertia_R: [0.05, 0.05, 0.05]\n" \
+        "trajectory:\n  kind: constant\n  start_W: [0.4, 0.0, 0.5]\n"
+    r = resolve(load_scenario_text(text + "  start_rpy_deg: [180.0, 0.0, -45.0]\n"))  # (the tool pointing down)
+    q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
+    lo, hi = r.robot.position_limits
+    assert np.all(q > lo) and np.all(q < hi), q
+    # The tool pointing up (start_rpy_deg's default) is no pose a Panda reaches inside its limits:
+    # said at resolve, naming q_guess and the coordinates, not as a joint at its limit at t = 0.
+    with pytest.raises(ConfigError, match=r"robot\.q_guess.*robot\.coordinates = 'pose'"):
+        resolve(load_scenario_text(text)).robot.start_joint_positions(np.array([1.0, 0, 0, 0, 0.4, 0.0, 0.5]))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+import sys
 import time
 
 import numpy as np
@@ -11,7 +12,7 @@ from ...core.errors import ConfigError
 from ...core.schedule import applied_diagonals
 from .messages import bus_setup
 from .robot import with_gravity
-from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, gains_channel, lcm_bus, status_channel, utime_of
+from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, gains_channel, lcm_bus, recover_channel, status_channel, utime_of
 
 
 def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controller", live_gains=False):
@@ -44,14 +45,15 @@ def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controll
 def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, out=None, prefix: str | None = None,
                    status_timeout_s: float = 60.0, progress: bool = True, until_s: float | None = None,
                    messages: str | None = None, gravity_by: str | None = None, record=None, live_gains: bool = False,
-                   transition_s: float = 0.2):
+                   transition_s: float = 0.2, recover: bool = False):
     """``kdhd-drake controller``: the controller diagram on the bus, answering every status with a
     command; returns its logged signals (a dict of arrays by signal name) and its log summary.
     ``until_s``: stop (as a crash would) after answering the status of that time; the driver, and
     ``messages``, ``prefix`` and ``gravity_by`` over it: as :func:`~.robot.run_robot`'s (the two
     sides must agree). ``live_gains``: the control values of :mod:`~kdhd_drake.app.live_gains`
     taken from the bus (:func:`~.transport.gains_channel`), each blended in over ``transition_s``
-    from the next sample (the diagram path)."""
+    from the next sample (the diagram path). A reflex the robot reports is said and counted
+    (:class:`RobotModeWatch`); ``recover``: answered with an error recovery."""
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.analysis import Simulator
 
@@ -66,7 +68,8 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
             raise ConfigError("--live-gains", True, "a scenario without a schedule (the gains come from one or the other)")
         live = LiveGains(r, transition_s, getattr(r.law.filter, "n", None))
     elif compiled_path(r):
-        return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record)
+        return _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record,
+                             recover)
     bus = lcm_bus(lcm_url, record)
     internal = DrakeLcm("memq://")
     statuses = DrakeLcm("memq://")  # (Drake's subscriber system reads a DrakeLcm: each status is handed on to it)
@@ -77,6 +80,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     ctx = sim.get_mutable_context()
     times, newest, last_command = [], {}, []
     log = BridgeLog()
+    watch = RobotModeWatch(msgs, r.law.kinematics.num_q, log, bus, prefix, recover)
     initialized, k_done, utime0 = False, -1, None
     if live is not None:
         gains_in = _live_gains_input(side, ctx, live)
@@ -87,7 +91,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         msg = msgs.status_type.decode(data)
         q, q_dot = msgs.measured(msg)
         times.append(msg.utime)
-        newest.update(utime=msgs.sample_utime(msg), q=q, q_dot=q_dot)
+        newest.update(utime=msgs.sample_utime(msg), q=q, q_dot=q_dot, data=data)
         statuses.Publish(status_channel(prefix), data)
         statuses.HandleSubscriptions(0)
 
@@ -148,6 +152,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
             applied[k] = applied_diagonals(g)
         sim.AdvanceTo(k * Ts + eps)
         publish()
+        watch.see(newest["data"], k * Ts)
         k_done = k
         log.samples += 1
         if progress and k % 200 == 0:
@@ -168,10 +173,63 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     if live is not None:
         signals["gains_applied"] = applied[np.round(np.asarray(signals["t"]) / Ts).astype(int)]
     channels = [status_channel(prefix), command_channel(prefix)] + ([gains_channel(prefix)] if live is not None else [])
-    summary = dict(log.summary(), messages=msgs.name, channels=channels, gravity_by=gravity_by, path="diagram")
+    summary = dict(log.summary(), messages=msgs.name, channels=channels, gravity_by=gravity_by, path="diagram", **watch.summary())
     if out is not None:
         _write_controller_outputs(out, r, signals, summary)
     return signals, summary
+
+
+class RobotModeWatch:
+    """The robot's mode as its status reports it (the Panda's ``robot_mode``, libfranka's
+    franka::RobotMode; the iiwa status has none): a reflex (kReflex) said at once on stderr and in
+    the log, counted, and with ``recover`` answered with an error recovery on PREFIX_RECOVER (as
+    libfranka's automaticErrorRecovery); the robot leaving it logged. Read off the status's bytes at
+    the field's offset (no decoding): after the command is sent, off the answer's path."""
+
+    REFLEX = 4
+
+    def __init__(self, msgs, nq, log, bus=None, prefix=None, recover: bool = False):
+        from .messages import field_offsets
+
+        self.offset = None
+        if "robot_mode" in msgs.status_type.__slots__:
+            self.offset = field_offsets(msgs.status_type, {c: nq for c in msgs.status_counts})[0]["robot_mode"]
+        self.log, self.bus, self.prefix, self.recover = log, bus, prefix, recover
+        self.in_reflex, self.reflexes, self.statuses_in_reflex, self.recoveries = False, 0, 0, 0
+
+    def see(self, data: bytes, t: float):
+        if self.offset is None or len(data) <= self.offset:
+            return
+        reflex = int.from_bytes(data[self.offset:self.offset + 1], "big", signed=True) == self.REFLEX
+        if reflex and not self.in_reflex:
+            self.reflexes += 1
+            what = ("the robot reports a reflex (robot_mode kReflex): it refuses every command until an error recovery "
+                    + ("(sent: --automatic-error-recovery)" if self.recover else "(kdhd-drake recover SCENARIO, or "
+                                                                                "--automatic-error-recovery)"))
+            self.log.events.append((t, what))
+            print(f"controller: t = {t:.3f} s: {what}", file=sys.stderr, flush=True)
+        elif not reflex and self.in_reflex:
+            self.log.events.append((t, "the robot left its reflex: commands taken again"))
+        if reflex and self.recover and self.bus is not None and (not self.in_reflex or self.statuses_in_reflex % 100 == 0):
+            self.bus.Publish(recover_channel(self.prefix), b"")  # (again every 100 statuses while it lasts)
+            self.recoveries += 1
+        self.statuses_in_reflex += reflex
+        self.in_reflex = reflex
+
+    def summary(self) -> dict:
+        return {"robot_reflexes": self.reflexes, "statuses_in_reflex": self.statuses_in_reflex,
+                "recoveries_sent": self.recoveries} if self.offset is not None else {}
+
+
+def send_recovery(scenario, lcm_url: str = DEFAULT_LCM_URL, prefix: str | None = None, messages: str | None = None) -> str:
+    """``kdhd-drake recover``: one error recovery (a message on PREFIX_RECOVER) to the scenario's
+    robot; returns the channel."""
+    _, _, driver = bus_setup(scenario, messages, channel_prefix=prefix)
+    bus = lcm_bus(lcm_url)
+    channel = recover_channel(driver.channel_prefix)
+    bus.Publish(channel, b"")
+    bus.close()
+    return channel
 
 
 MAX_CLOCK_GAP_S = 1.0  # a robot clock that jumps further ahead between two statuses is a fault
@@ -287,7 +345,8 @@ def compiled_signals(r, logs, k_first, k_done) -> dict:
     return {"t": rows * r.Ts, "q": q_log[rows], "tau": tau_log[rows], **split_diagnostics(diag_log[rows], r.law.kinematics)}
 
 
-def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record=None):
+def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_timeout_s, progress, until_s, record=None,
+                  recover=False):
     """The real-time path: each status's bytes go to one compiled call (the answerer: it reads the
     status, steps the compiled law at that sample with the reference's value there, logs the sample
     and writes the command's bytes), and the command is published; nothing else happens between a
@@ -303,6 +362,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     bus.Subscribe(status_channel(prefix), pending.append)
     channel = command_channel(prefix)
     log = BridgeLog()
+    watch = RobotModeWatch(msgs, r.law.kinematics.num_q, log, bus, prefix, recover)
     k_first = None
     t_wall0 = last = time.perf_counter()
 
@@ -346,8 +406,10 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
             batch, pending[:] = list(pending), []
             for data in batch:
                 t0 = time.perf_counter()
-                answer(data)
+                k = answer(data)
                 log.latency_s.append(time.perf_counter() - t0)  # the controller's own share: the call and the publish
+                if k >= 0:
+                    watch.see(data, k * Ts)
                 if until_s is not None and answerer.k_done * Ts >= until_s - 1e-9:
                     break
         # The last command may be lost like any other: answer the robot's repeats of the last status
@@ -366,7 +428,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
     signals = compiled_signals(r, logs, k_first, k_done)
     summary = dict(log.summary(), messages=msgs.name, channels=[status_channel(prefix), command_channel(prefix)],
-                   gravity_by=gravity_by, path="compiled")
+                   gravity_by=gravity_by, path="compiled", **watch.summary())
     if out is not None:
         _write_controller_outputs(out, r, signals, summary)
     return signals, summary

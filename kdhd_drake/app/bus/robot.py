@@ -306,6 +306,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                           f"{state.min_success_rate:g} over the last {state.recent.maxlen} cycles)")
         if progress and k % 200 == 0:
             print(f"robot: t = {t:.3f} s{' (safe)' if state.safe else ''}", flush=True)
+    log.unchecked = len(inbox)
     bus.close()
     advance(r.end_time + 1.5 * Ts)  # the last sample's step, and its logs (as simulate does)
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, n * Ts

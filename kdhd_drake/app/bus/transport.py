@@ -88,6 +88,7 @@ class BridgeLog:
     overruns: int = 0  # real time: periods the robot's own loop took longer than Ts
     saturated: int = 0  # commands applied saturated at the model's effort limits
     repeats: int = 0  # lock-step: the controller's second answer to a status repeated while waiting (the same bytes)
+    unchecked: int = 0  # the robot: commands that arrived after its last check (the run had ended), neither applied nor counted
     samples: int = 0
     wall_s: float = 0.0
     sim_s: float = 0.0
@@ -100,7 +101,7 @@ class BridgeLog:
     def summary(self) -> dict:
         lat = np.asarray(self.latency_s, dtype=float)
         out = {"samples": self.samples, "missed_deadlines": self.missed_deadlines, "overruns": self.overruns,
-               "saturated": self.saturated, "repeats": self.repeats,
+               "saturated": self.saturated, "repeats": self.repeats, "unchecked_at_end": self.unchecked,
                "rejected": self.rejected,
                "events": [{"t_s": t, "what": w} for t, w in self.events], "wall_s": self.wall_s, "sim_s": self.sim_s,
                "real_time_factor": self.sim_s / self.wall_s if self.wall_s > 0 else None}
