@@ -14,25 +14,27 @@ OUT ?= results
 
 # Every dependency at the tested version of constraints.txt (the README's numbers come from it);
 # pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
-$(BIN)/.installed: pyproject.toml constraints.txt native/pyproject.toml native/CMakeLists.txt $(wildcard native/src/* native/kdhd_drake_native/*.py)
+# One distribution: the package and its compiled laws (native/: C++17, Eigen, Pinocchio's headers,
+# nanobind), built by scikit-build-core with the pinned build requirements of pyproject.toml (about
+# 3 minutes); they need a C++17 compiler.
+CXX_CHECK := printf 'int main() { if constexpr (sizeof(int) > 0) return 0; }' | $${CXX:-c++} -std=c++17 -x c++ - -o /dev/null
+$(BIN)/.installed: pyproject.toml constraints.txt native/CMakeLists.txt $(wildcard native/src/* native/kdhd_drake_native/*.py)
 	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
+	@$(CXX_CHECK) 2>/dev/null || { echo "error: the compiled laws need a C++17 compiler (g++ >= 9 or clang >= 10) as c++ or \$$CXX;" \
+		"on Debian or Ubuntu: sudo apt install g++ (CMake and Ninja come from PyPI with the build)" >&2; exit 1; }
 	@if [ -x $(BIN)/python ] && ! $(BIN)/python -c 'import sys; sys.exit(sys.version_info < (3, 12))'; then \
 		echo "$(VENV) has a Python older than 3.12: making it anew with $(PYTHON)"; rm -rf $(VENV); fi
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet -c constraints.txt pip
-	@echo "installing kdhd-drake and its dependencies at the versions of constraints.txt ..."
+	@# (the compiled laws were a second distribution before: it would shadow the package's own)
+	@$(BIN)/python -m pip uninstall --quiet -y kdhd-drake-native 2>/dev/null || true
+	@echo "installing kdhd-drake, its compiled laws (a few minutes) and its dependencies at the versions of constraints.txt ..."
 	$(BIN)/python -m pip install --progress-bar on -c constraints.txt -e '.[test]'
-	$(MAKE) native
 	touch $@
 
-# The compiled laws (native/: C++17, Eigen, Pinocchio's headers, nanobind), built with the pinned
-# build requirements of native/pyproject.toml (about 3 minutes); they need a C++17 compiler.
-CXX_CHECK := printf 'int main() { if constexpr (sizeof(int) > 0) return 0; }' | $${CXX:-c++} -std=c++17 -x c++ - -o /dev/null
+# The compiled laws built again after a change in native/ (the editable install, rebuilt).
 native:
-	@$(CXX_CHECK) 2>/dev/null || { echo "error: the compiled laws need a C++17 compiler (g++ >= 9 or clang >= 10) as c++ or \$$CXX;" \
-		"on Debian or Ubuntu: sudo apt install g++ cmake ninja-build" >&2; exit 1; }
-	@echo "building the compiled laws (kdhd_drake_native: C++17, Eigen, Pinocchio, nanobind; a few minutes) ..."
-	$(BIN)/python -m pip install --progress-bar off -c constraints.txt ./native
+	$(BIN)/python -m pip install --progress-bar off -c constraints.txt --no-deps -e .
 
 install: $(BIN)/.installed
 	@echo "installed: $(BIN)/kdhd-drake, $(BIN)/python (activate with: . $(BIN)/activate)"

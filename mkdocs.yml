@@ -35,6 +35,7 @@ nav:
       - Force: force.md
       - Orders and frequency: orders.md
       - Changing impedance while it runs: safe-changes.md
+      - Which impedances are passive (Z-width): zwidth.md
       - Sweeps and tuning: sweeps.md
       - Hardware: hardware.md
       - The LCM bus: bridge.md

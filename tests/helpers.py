@@ -104,3 +104,23 @@ def set_top_level(text: str, key: str, value) -> str:
     line = f"{key}: {value}"
     new, count = re.subn(rf"(?m)^{re.escape(key)}:.*$", line, text)
     return new if count else text.rstrip("\n") + f"\n{line}\n"
+
+
+def with_blocks(text: str, extra: str) -> str:
+    """A scenario's YAML text with the top-level blocks of ``extra`` (YAML text, e.g.
+    ``controller: {...}``) in place of its own: each key's block (its line and the indented or
+    blank lines under it) removed, then ``extra`` appended. (A key written twice is refused by the
+    loader: YAML would keep the last silently.)"""
+    import re
+
+    keys = set(re.findall(r"(?m)^([A-Za-z_][\w]*):", extra))
+    out, skipping = [], False
+    for line in text.splitlines():
+        m = re.match(r"^([A-Za-z_][\w]*):", line)
+        if m:
+            skipping = m.group(1) in keys
+        elif line and not line[0].isspace() and not line.startswith("#"):
+            skipping = False
+        if not skipping:
+            out.append(line)
+    return "\n".join(out).rstrip("\n") + "\n" + extra.rstrip("\n") + "\n"

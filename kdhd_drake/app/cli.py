@@ -111,6 +111,18 @@ def build_parser() -> argparse.ArgumentParser:
     im.add_argument("--no-measure", action="store_true", help="only the linear prediction (no simulations)")
     im.add_argument("--frequencies", type=float, nargs="+", default=[0.5, 1.0, 2.0, 5.0, 10.0], metavar="HZ",
                     help="frequencies [Hz] of the sinusoidal forces whose measured impedance is plotted beside the prediction")
+    zw = sub.add_parser("zwidth", help="the passive region (Z-width) of each law in the (K, D) and (K, HD) planes, for the "
+                                       "scenario's order, discretisation and sample time, with cycles of delay")
+    zw.add_argument("scenario", help="scenario YAML file")
+    zw.add_argument("--out", required=True, help="output folder: zwidth.png, zwidth.csv, zwidth.md")
+    zw.add_argument("--b", type=_positive_float, required=True, metavar="N_S_PER_M",
+                    help="the robot's physical damping along the axis (joint friction, motor damping) [N s/m, or N m s/rad "
+                         "for a rotation]: the energy a sampled law may give back must be less than it dissipates")
+    zw.add_argument("--delays", type=int, nargs="+", default=[0, 1, 2], metavar="CYCLES",
+                    help="cycles of computation and communication delay, one panel each (default: 0 1 2)")
+    zw.add_argument("--axis", type=int, default=0, help="the task coordinate (default 0: x_W for a translation)")
+    zw.add_argument("--k-max", type=_positive_float, default=None, metavar="N_PER_M",
+                    help="the largest K drawn (default: just past 2 b/Ts, where even a spring alone stops being passive)")
     for name, text in (("robot", "the scenario's plant as hardware on an LCM bus: publishes its status, applies the commands"),
                        ("controller", "the scenario's controller on an LCM bus: answers each status with a command")):
         b = sub.add_parser(name, help=text)
@@ -203,6 +215,15 @@ def main(argv=None) -> int:
 
     warnings.formatwarning = _warning_line  # (warnings keeps its own in _formatwarning_orig)
     args = build_parser().parse_args(argv)
+    import signal
+    import threading
+
+    if args.command in ("interactive", "robot", "controller") and threading.current_thread() is threading.main_thread():
+        # SIGTERM stops these long-running programs as Ctrl-C does (what they keep, kept). (Not for
+        # the commands with worker pools: a pool stops its workers with SIGTERM.)
+        def _terminate(signum, frame):
+            raise KeyboardInterrupt
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         if args.command == "run":
             from .runner import run_scenario_file
@@ -235,6 +256,15 @@ def main(argv=None) -> int:
 
             impedance(args.out, load_scenario(args.scenario), args.frequencies, measure=not args.no_measure, axis=args.axis)
             print(f"wrote {args.out}/modes.md, impedance.png")
+        elif args.command == "zwidth":
+            from ..scenario.schema import load_scenario
+            from .zwidth import zwidth
+
+            if any(d < 0 for d in args.delays):
+                raise ConfigError("--delays", args.delays, "whole numbers of cycles >= 0")
+            zwidth(args.out, load_scenario(args.scenario), args.b, tuple(args.delays), args.axis, args.k_max)
+            print((Path(args.out) / "zwidth.md").read_text(), end="")
+            print(f"wrote {args.out}/zwidth.png, zwidth.csv, zwidth.md")
         elif args.command in ("robot", "controller"):
             from ..scenario.schema import load_scenario
             from .bus.controller import run_controller
@@ -280,7 +310,9 @@ def main(argv=None) -> int:
                 check_writable_dir(args.out)
             summary = replay(args.log, load_scenario(args.scenario), args.out, lockstep=not args.real_time, messages=args.messages,
                              prefix=args.channel_prefix, gravity_by=args.gravity_by)
-            print(f"replay: {summary['statuses']} statuses, {summary['samples']} samples; of {summary['compared']} recorded commands "
+            print(f"replay: {summary['statuses']} statuses ({summary['statuses_repeated']} of them a status the robot sent again "
+                  f"while it waited for its command: not the controller's repeats of robot_log.json), {summary['samples']} "
+                  f"samples; of {summary['compared']} recorded commands "
                   f"compared, {summary['equal_bit_for_bit']} equal bit for bit" + (f"; wrote {args.out}" if args.out else ""))
             if summary["compared"] != summary["equal_bit_for_bit"]:
                 return 1
@@ -302,7 +334,8 @@ def main(argv=None) -> int:
                 text, notes = migrate_file(f, write=not args.print)
                 if args.print:
                     print(text, end="")
-                print(f"{f}: {'; '.join(notes) if notes else 'migrated'}", file=sys.stderr if args.print else sys.stdout)
+                done = "printed in the new form, the file left as it is" if args.print else "migrated"
+                print(f"{f}: {'; '.join(notes) if notes else done}", file=sys.stderr if args.print else sys.stdout)
         elif args.command == "write-model":
             from ..robots import stewart
             from ..robots.model_files import models_dir
@@ -326,7 +359,10 @@ def main(argv=None) -> int:
         print(f"kdhd-drake: simulation stopped: {err}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print(f"kdhd-drake: interrupted; {INTERRUPTED.get(args.command, 'no partial results were left')}", file=sys.stderr)
+        said = INTERRUPTED.get(args.command, "no partial results were left")
+        if args.command == "interactive":
+            said = f"what the session recorded is in {args.out}: session.json, signals.csv, recording.html"
+        print(f"kdhd-drake: interrupted; {said}", file=sys.stderr)
         return 130
     return 0
 

@@ -241,8 +241,10 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
         modes = mode_table(loop)
         for abs_z, f_hz, zeta in modes:
             mode_rows.append([law, loop.stable, abs_z, f_hz, zeta])
+        shown = [f"{f:.2f} Hz, ζ {z:.2f}" for _, f, z in modes if f > 0.01]
+        cut = len(shown) > 8  # (whole entries only: the slowest eight, and where the rest are)
         md.append(f"| {law} | {'yes' if loop.stable else 'no'} | {max(abs(loop.eigenvalues())):.4f} | "
-                  + "; ".join(f"{f:.2f} Hz, ζ {z:.2f}" for _, f, z in modes if f > 0.01)[:400] + " |")
+                  + "; ".join(shown[:8]) + (f"; and {len(shown) - 8} more in modes.csv" if cut else "") + " |")
         measured = {}
         if measure:
             for f in frequencies_hz:

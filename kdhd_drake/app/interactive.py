@@ -30,7 +30,13 @@ LAW_SLIDER = "law 0/1/2"
 PUSH_SLIDER = "push force [N]"
 PUSH_AXIS_SLIDER = "push axis 0/1/2"
 ALPHA_SLIDER, N_SLIDER = "controller.alpha", "controller.n"
-E_P_SHOWN, TAU_SHOWN, E_R_SHOWN = "now: |e_p| [mm]", "now: max |tau|", "now: |e_R| mrad"
+E_P_SHOWN, E_R_SHOWN = "now: |e_p| [mm]", "now: |e_R| mrad"
+
+
+def tau_shown(units) -> str:
+    """The page's largest-effort line (now, over the joints) with its unit(s): N (prismatic joints),
+    N m (revolute), or both (the label short enough for Meshcat's ~15 characters)."""
+    return f"max |tau| [{', '.join(dict.fromkeys(units))}]"
 # What the short slider labels mean (Meshcat's labels are about 15 characters wide): read-only lines.
 LEGEND = ("law: 0 KD, 1 KDHD, 2 KDHDc", "push axis: 0 x, 1 y, 2 z (W)", "alpha, n: the history kept")
 SHOW_EVERY_S = 0.1  # how often the page's numbers and the wrench arrow are redrawn (wall clock)
@@ -51,7 +57,8 @@ class MeshcatControls:
         self.status = None
         self.say("running")
         # Numbers on the page: sliders the program sets (Meshcat has no text element).
-        self.shown = [E_P_SHOWN, TAU_SHOWN] + ([E_R_SHOWN] if s.task.full_pose else [])
+        self.tau_shown = tau_shown(u for _, u in s.r.robot.signal_spec()["tau"])
+        self.shown = [E_P_SHOWN, self.tau_shown] + ([E_R_SHOWN] if s.task.full_pose else [])
         for name in self.shown:
             self.m.AddSlider(name, 0.0, 1e4, 1e-3, 0.0)
         for name in ("push", "reset", "record", "stop"):
@@ -162,7 +169,7 @@ class MeshcatControls:
         e = now["e"]
         e_p = self.s.task.translation_error(e)
         self.m.SetSliderValue(E_P_SHOWN, float(np.linalg.norm(e_p) * 1e3))
-        self.m.SetSliderValue(TAU_SHOWN, float(np.max(np.abs(now["tau"]))))
+        self.m.SetSliderValue(self.tau_shown, float(np.max(np.abs(now["tau"]))))
         if self.s.task.full_pose:
             self.m.SetSliderValue(E_R_SHOWN, float(np.linalg.norm(self.s.task.rotation_error(e)) * 1e3))
         draw_arrow(self.m, "/kdhd/external_wrench", now["p_W"], now["wrench_W"][:3], 0.3 / max(abs(self.s.push_N), 1e-9))
@@ -247,7 +254,11 @@ def run_interactive(scenario, port=None, out="interactive_out", duration: float 
     params = MeshcatParams(host="localhost")
     if port:
         params.port = int(port)
-    meshcat = Meshcat(params)
+    try:
+        meshcat = Meshcat(params)
+    except RuntimeError as err:  # (Meshcat's words: "failed to open a websocket port")
+        raise ConfigError("--port", port, f"a free port on localhost ({err}: the port is in use; another --port, or none "
+                                          "for the first free from 7000)" if port else f"a free port from 7000 on ({err})") from err
     session = Session(scenario, meshcat=meshcat, **({} if transition_s is None else {"transition_s": transition_s}))
     controls = MeshcatControls(session, meshcat, out, record_s)
     if progress:

@@ -28,7 +28,11 @@ class BusDriver:
         "iiwa: since it arrived; lock-step: on the robot's clock). The iiwa driver's --command_expire default, 0.05 s."))
     min_command_success_rate: float = documented(0.0, doc=(
         "A reflex (communication_constraints_violation, commands refused until an error recovery) when the rate of "
-        "cycles with a new valid command over the last 100 falls below this; 0: none (the iiwa's FRI has no such rule)."))
+        "cycles with a new valid command over the last 100 falls below this; 0: none (neither the FCI nor the iiwa's FRI "
+        "publishes such a rule: a rule of ours, for tests of a controller's quality)."))
+    max_consecutive_lost_cycles: int = documented(0, doc=(
+        "A reflex (communication_constraints_violation) after this many cycles in a row without a new valid command, "
+        "counted from the first one; 0: none (the iiwa's FRI has no such rule)."))
     lockstep_wait_s: float = documented(5.0, unit="s", doc=(
         "Lock-step: how long the robot waits for a sample's command (repeating the status) before counting it missed."))
 
@@ -51,10 +55,11 @@ class PandaDriver(BusDriver):
         "The watchdog: a command is kept until its utime is this far from the wall clock (the Franka driver's --expire_sec "
         "default, 0.1 s), then the robot holds itself (gravity and joint damping) until a new one comes; lock-step: on the "
         "robot's clock."))
-    min_command_success_rate: float = documented(0.5, doc=(
-        "A reflex (communication_constraints_violation, commands refused until an error recovery) when "
-        "control_command_success_rate, the rate of cycles with a new valid command over the last 100, falls below this. "
-        "The Franka's own threshold is not published: 0.5 is ours; 0: none."))
+    max_consecutive_lost_cycles: int = documented(20, doc=(
+        "A reflex (communication_constraints_violation, commands refused until an error recovery) after this many cycles "
+        "in a row without a new valid command, counted from the first: the FCI's rule (\"After 20 consecutively dropped "
+        "packets, the robot will stop\", libfranka's docs/network_requirements.rst). control_command_success_rate, the "
+        "rate over the last 100 cycles, is reported, as the FCI does, not a rule (min_command_success_rate: 0)."))
 
 
 DRIVERS = {"iiwa": IiwaDriver, "panda": PandaDriver}  # by the command line's --messages

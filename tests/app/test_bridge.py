@@ -410,8 +410,8 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     finally:
         stop.set()
         vandal.join(timeout=5)
-    # The controller exits 0, or 4 where the robot went into a reflex (the Panda's success rate below
-    # 0.5 over 100 cycles: a loaded machine can make the controller miss that many), which it reported.
+    # The controller exits 0, or 4 where the robot went into a reflex (the Panda's 20 cycles in a row
+    # without a command: a loaded machine can hold the controller back that long), which it reported.
     robot_reflex = any(e["what"].startswith("reflex") for e in json.loads((tmp_path / "robot" / "robot_log.json").read_text())["events"])
     assert ctrl.returncode == (4 if robot_reflex else 0), ctrl.stderr
     assert robot_reflex == ("the robot reports a reflex" in ctrl.stderr), ctrl.stderr
@@ -436,7 +436,7 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     if not faults and log["missed_deadlines"] <= 0.01 * log["samples"]:
         assert np.max(np.abs(ours - ref)) < 0.25 * np.max(np.abs(ref)), "real time does not track as the in-process run"
     rejected = dict(log["rejected"])
-    if any(e["what"].startswith("reflex") for e in faults):  # (the success rate fell under load: refused while in it)
+    if any(e["what"].startswith("reflex") for e in faults):  # (20 lost in a row under load: refused while in it)
         rejected.pop("in a reflex (an error recovery is needed)", None)
     # Counted, each that reached the robot: the garbage in the robot's own recording of the bus (UDP
     # may lose a datagram under load; what came is in the recording), less those that came after its
@@ -661,6 +661,9 @@ def test_a_recorded_lockstep_session_replays_to_the_bit(tmp_path, side):
     assert run.returncode == 0, run.stdout + run.stderr
     summary = json.loads((tmp_path / "replay" / "replay.json").read_text())
     assert summary["compared"] >= 1201 and summary["equal_bit_for_bit"] == summary["compared"]
+    # Every status is a sample or the robot's own repeat of one (sent again while it waited): the
+    # count of the log's statuses, by hand.
+    assert summary["statuses"] == channels.count("PANDA_STATUS") == summary["samples"] + summary["statuses_repeated"]
     header, replayed = _csv(tmp_path / "replay" / "signals.csv")
     header2, session = _csv(tmp_path / "ctrl" / "signals.csv")
     assert header == header2 and np.array_equal(replayed, session)
@@ -764,13 +767,14 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     assert all(m.control_mode == lcmt_panda_status.CONTROL_MODE_TORQUE for m in statuses)
 
 
-def test_the_panda_keeps_a_command_until_it_expires_and_a_low_success_rate_is_a_reflex(tmp_path):
+def test_the_panda_keeps_a_command_until_it_expires_and_20_lost_cycles_in_a_row_are_a_reflex(tmp_path):
     """Real time, a controller written from the message definitions answering only every third
-    status (zero torque: the robot adds gravity): as the Franka driver, the robot keeps the last
-    command until it expires (0.1 s: never here, so no watchdog), reports the measured
-    control_command_success_rate (1/3 over the last 100 cycles), and once that is below the
-    driver's min_command_success_rate (0.5) goes into a reflex (communication_constraints_violation,
-    kReflex = 4), refusing the commands that follow."""
+    status (zero torque: the robot adds gravity) until 0.6 s, then none until 0.8 s, then every one:
+    as the Franka driver, the robot keeps the last command until it expires (0.1 s: not while one
+    in three comes), reports the measured control_command_success_rate (1/3 over the last 100
+    cycles) without stopping for it (two lost in a row at most), and as the FCI stops after 20
+    consecutive lost cycles (communication_constraints_violation, kReflex = 4, 0.1 s into the
+    silence at Ts = 5 ms), refusing the commands that follow."""
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
@@ -780,7 +784,7 @@ def test_the_panda_keeps_a_command_until_it_expires_and_a_low_success_rate_is_a_
     def on_status(lcm, d):
         m = lcmt_panda_status.decode(d)
         statuses.append(m)
-        if (m.robot_utime // 5000) % 3:
+        if (m.robot_utime < 600_000 and (m.robot_utime // 5000) % 3) or 600_000 <= m.robot_utime < 800_000:
             return
         lcm.Publish("PANDA_COMMAND", _panda_command(m.utime, [0.0] * 7))  # (the wall clock, as sent)
 
@@ -788,17 +792,18 @@ def test_the_panda_keeps_a_command_until_it_expires_and_a_low_success_rate_is_a_
         robot = _start(["robot", str(s), "--lcm", url, "--out", str(tmp_path / "robot")], tmp_path / "r.log")
         assert robot.wait(timeout=120) == 0, (tmp_path / "r.log").read_text()
     log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
-    events = [e["what"] for e in log["events"]]
-    assert not any(e.startswith("watchdog") for e in events), events
-    reflex = [e for e in log["events"] if "communication_constraints_violation" in e["what"]]
-    assert len(reflex) == 1 and 0.49 <= reflex[0]["t_s"] <= 0.6, events
-    assert log["rejected"].get("in a reflex (an error recovery is needed)", 0) >= 25  # (a third of the ~100 statuses after)
+    events = [(e["t_s"], e["what"]) for e in log["events"]]
+    assert not any(w.startswith(("watchdog", "reflex")) for t, w in events if t < 0.6), events
+    reflex = [(t, w) for t, w in events if "communication_constraints_violation" in w]
+    assert len(reflex) == 1 and "20 consecutive cycles without a valid command" in reflex[0][1], events
+    assert 0.6 < reflex[0][0] <= 0.75, events
+    assert log["rejected"].get("in a reflex (an error recovery is needed)", 0) >= 25  # (the ~40 statuses after 0.8 s)
     seen = {m.robot_utime: m for m in statuses}
-    before = [m for u, m in seen.items() if 0.1e6 <= u < reflex[0]["t_s"] * 1e6]
+    before = [m for u, m in seen.items() if 0.1e6 <= u < 0.6e6]
     assert before and all(m.robot_mode == 2 for m in before)
-    full = [m.control_command_success_rate for u, m in seen.items() if 0.5e6 <= u < reflex[0]["t_s"] * 1e6]
+    full = [m.control_command_success_rate for u, m in seen.items() if 0.5e6 <= u < 0.6e6]
     assert all(abs(r - 1 / 3) < 0.02 for r in full), full
-    assert all(m.robot_mode == 4 for u, m in seen.items() if u > reflex[0]["t_s"] * 1e6)
+    assert all(m.robot_mode == 4 for u, m in seen.items() if u > reflex[0][0] * 1e6)
 
 
 def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(tmp_path):

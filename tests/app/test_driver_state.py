@@ -3,8 +3,8 @@ cycle (so that nothing here depends on the machine's load): the expiry of the he
 command stamped too far from the wall clock either way, the success window and its reflex, the
 error recovery and the robot mode. The expected values are the drivers' (RobotLocomotion's
 drake-franka-driver: --expire_sec 0.1 s from the command's utime to the wall clock;
-drake-iiwa-driver: --command_expire 0.05 s since arrival; libfranka: the success rate over the
-last 100 cycles, kIdle / kMove / kReflex)."""
+drake-iiwa-driver: --command_expire 0.05 s since arrival; libfranka: 20 consecutive lost cycles
+stop the robot, the success rate over the last 100 cycles, kIdle / kMove / kReflex)."""
 
 import pytest
 
@@ -15,9 +15,10 @@ from kdhd_drake.scenario.drivers import IiwaDriver, PandaDriver
 MS = 1000  # us
 
 
-def _panda(lockstep=False):
+def _panda(lockstep=False, min_success_rate=None):
     d = PandaDriver()
-    return DriverState(d.command_expiry_s * 1e6, d.min_command_success_rate, ages_from_utime=not lockstep)
+    return DriverState(d.command_expiry_s * 1e6, d.min_command_success_rate if min_success_rate is None else min_success_rate,
+                       ages_from_utime=not lockstep, max_consecutive_lost=d.max_consecutive_lost_cycles)
 
 
 def test_the_pandas_held_command_expires_0_1_s_after_its_utime_on_the_wall_clock():
@@ -86,8 +87,25 @@ def _cycles(s, first, count, every=1):
     return None
 
 
-def test_the_success_rate_over_the_last_100_cycles_below_the_minimum_is_one_reflex():
+def test_the_fcis_rule_is_20_cycles_in_a_row_without_a_command_not_a_low_rate():
+    """libfranka's docs: "After 20 consecutively dropped packets, the robot will stop with the
+    communication_constraints_violation error": one command in three never trips it (its rate,
+    1/3, is only reported), 19 lost in a row do not, the 20th does; and the accounting starts
+    with the first command (no charge for the wait before it)."""
     s = _panda()
+    assert s.end_cycle(0) is None and not s.recent  # (not started: nothing counted)
+    s.started = True
+    assert _cycles(s, 0, 600, every=3) is None and s.success_rate() == pytest.approx(1 / 3, abs=0.01)
+    s.hold(600 * MS, 600 * MS, 600)
+    assert s.end_cycle(600) is None
+    for k in range(601, 620):  # 19 lost
+        assert s.end_cycle(k) is None, k
+    reason = s.end_cycle(620)
+    assert reason.startswith("20 consecutive cycles without a valid command")
+
+
+def test_our_success_rate_rule_below_its_minimum_over_the_last_100_cycles_is_one_reflex():
+    s = _panda(min_success_rate=0.5)
     s.started = True
     assert _cycles(s, 0, 99, every=3) is None  # (the window not yet full)
     k = _cycles(s, 99, 10, every=3)
@@ -99,7 +117,7 @@ def test_an_error_recovery_starts_the_window_afresh_and_a_second_fault_is_a_seco
     """A reflex, a recovery, then full-rate commands: no second reflex (the cycles of the reflex do
     not count against the new window); then commands one in three again: a second reflex once the
     new window is full of them."""
-    s = _panda()
+    s = _panda(min_success_rate=0.5)
     s.started = True
     k1 = _cycles(s, 0, 200, every=3)
     assert k1 == 99
@@ -114,7 +132,7 @@ def test_an_error_recovery_starts_the_window_afresh_and_a_second_fault_is_a_seco
 
 
 def test_a_recovery_asked_outside_a_reflex_does_nothing_to_the_next_one():
-    s = _panda()
+    s = _panda(min_success_rate=0.5)
     s.started = True
     s.ask_recovery()
     assert not s.recover()

@@ -246,3 +246,15 @@ def test_the_force_recording_draws_the_wanted_and_the_measured_force_at_their_si
     assert lengths["wanted"] and lengths["measured"], "no force-loop arrow in the recording"
     assert max(lengths["wanted"]) == pytest.approx(10.0 * 0.01, rel=1e-9)
     assert lengths["measured"][-1] == pytest.approx(0.1, abs=0.01)
+
+
+def test_the_zwidth_chart_places_table_2_and_its_table_says_what_the_condition_says(tmp_path):
+    """examples/zwidth_chart.py: both figures and the table; KD's Table 2 damping (D = 2 zeta
+    sqrt(k m), comparison I) needs b > KT/2 + D by Colgate and Brown, the table's number."""
+    from kdhd_drake.app.zwidth import table2_point
+
+    _load("zwidth_chart.py")["main"](["--out", str(tmp_path), "--b", "120"])
+    assert (tmp_path / "zwidth_1khz.png").stat().st_size > 0 and (tmp_path / "zwidth_200hz.png").stat().st_size > 0
+    table = (tmp_path / "zwidth_chart.md").read_text()
+    K, D, _ = table2_point("KD", 0.5, 0.001)
+    assert f"| 1khz | 0.5 | 0 | KD | yes (D = {D:.3g}) | {K * 0.001 / 2 + D:.1f} |" in table

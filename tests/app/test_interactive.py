@@ -199,12 +199,12 @@ def test_the_page_shows_the_error_and_effort_and_draws_the_external_wrench(tmp_p
     controls.on_push()
     s.advance(0.1, poll=controls.poll)
     controls.show()
-    shown = {n: meshcat.GetSliderValue(n) for n in ("now: |e_p| [mm]", "now: max |tau|")}
+    shown = {n: meshcat.GetSliderValue(n) for n in ("now: |e_p| [mm]", "max |tau| [N]")}
     wrench = s.wrench_W.copy()
     s.advance(s.r.Ts)
     sig = s.signals()
     assert shown["now: |e_p| [mm]"] == pytest.approx(np.linalg.norm(sig["xd"][-1] - sig["x"][-1]) * 1e3, abs=2e-3)
-    assert shown["now: max |tau|"] == pytest.approx(np.max(np.abs(sig["tau"][-1])), abs=2e-3)
+    assert shown["max |tau| [N]"] == pytest.approx(np.max(np.abs(sig["tau"][-1])), abs=2e-3)
     assert np.linalg.norm(wrench[:3]) == pytest.approx(PUSH_N) and meshcat.HasPath("/kdhd/external_wrench/shaft")
 
 
@@ -327,11 +327,11 @@ def test_the_first_view_shows_the_robot_whole_labels_the_numbers_in_view_and_no_
     assert cols.size and cols[-1] - cols[0] > 0.33 * img.shape[1], "the robot is small in the view"
     assert rows[-1] - rows[0] > 0.25 * img.shape[0], "the robot is small in the view"
     labels = {name: (scroll, client, bottom) for name, scroll, client, bottom in result["labels"]}
-    for name in ("now: |e_p| [mm]", "now: max |tau|", "push force [N]", "law 0/1/2", "controller.k_P[0]", "target z [m]"):
+    for name in ("now: |e_p| [mm]", "max |tau| [N]", "push force [N]", "law 0/1/2", "controller.k_P[0]", "target z [m]"):
         assert name in labels, name
     cut = [name for name, (scroll, client, _) in labels.items() if scroll > client]
     assert not cut, f"labels cut: {cut}"
-    assert all(labels[n][2] <= result["height"] for n in ("now: |e_p| [mm]", "now: max |tau|")), "the numbers are below the fold"
+    assert all(labels[n][2] <= result["height"] for n in ("now: |e_p| [mm]", "max |tau| [N]")), "the numbers are below the fold"
 
 
 W_GL = math.gamma(10.5) / (math.gamma(0.5) * math.gamma(11))  # W_1/2(10), closed form
@@ -426,14 +426,14 @@ def test_the_page_shows_the_errors_of_the_logged_pose(tmp_path):
     s._set_wrench(np.concatenate([s.wrench_W[:3], [1.0, -0.5, 0.3]]))  # and a torque (the page pushes forces only)
     s.advance(1.0, poll=controls.poll)
     controls.show()
-    shown = {n: meshcat.GetSliderValue(n) for n in ("now: |e_p| [mm]", "now: |e_R| mrad", "now: max |tau|")}
+    shown = {n: meshcat.GetSliderValue(n) for n in ("now: |e_p| [mm]", "now: |e_R| mrad", "max |tau| [N m]")}
     s.advance(s.r.Ts)  # that sample is logged at the next
     sig = s.signals()
     x, xd = sig["x"][-1], sig["xd"][-1]
     angle = (Rotation.from_quat([*xd[1:4], xd[0]]) * Rotation.from_quat([*x[1:4], x[0]]).inv()).magnitude()
     assert shown["now: |e_p| [mm]"] == pytest.approx(np.linalg.norm(xd[4:] - x[4:]) * 1e3, abs=2e-3)
     assert shown["now: |e_R| mrad"] == pytest.approx(angle * 1e3, abs=2e-3)
-    assert shown["now: max |tau|"] == pytest.approx(np.max(np.abs(sig["tau"][-1])), abs=2e-3)
+    assert shown["max |tau| [N m]"] == pytest.approx(np.max(np.abs(sig["tau"][-1])), abs=2e-3)
     assert np.linalg.norm(xd[4:] - x[4:]) > 1e-3 and angle > 5e-3  # both errors large enough to tell apart
 
 
@@ -455,3 +455,40 @@ def test_live_kdhdc_with_an_oustaloup_filter_keeps_the_static_stiffness_k(tmp_pa
     meshcat.SetSliderValue("controller.k_P[0]", K_NEW)
     s.advance(6.0, poll=controls.poll)
     assert -s.signals()["e"][-1, 0] == pytest.approx(100.0 / K_NEW, rel=1e-3)
+
+
+def test_sigterm_stops_the_program_as_ctrl_c_and_says_what_it_wrote_and_a_port_in_use_is_named(tmp_path):
+    """`kdhd-drake interactive` on a port: a second one on the same port is refused naming --port
+    (no traceback); SIGTERM to the first stops it as Ctrl-C does: exit 130, session.json,
+    signals.csv and recording.html written, and the message says so."""
+    import json
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as probe:  # a free port on localhost
+        probe.bind(("localhost", 0))
+        port = probe.getsockname()[1]
+    exe = [sys.executable, "-m", "kdhd_drake.app.cli", "interactive", str(SCENARIOS / "case_b.yaml"), "--port", str(port)]
+    first = subprocess.Popen(exe + ["--out", str(tmp_path / "a")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        line = ""
+        while "open http" not in line:
+            assert time.monotonic() < deadline and first.poll() is None, first.communicate(timeout=10)
+            line = first.stdout.readline()
+        second = subprocess.run(exe + ["--out", str(tmp_path / "b")], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and "--port" in second.stderr and "Traceback" not in second.stderr, second.stderr
+        time.sleep(1.0)  # (some session time)
+        first.send_signal(signal.SIGTERM)
+        out, err = first.communicate(timeout=120)
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert first.returncode == 130, err
+    assert "interrupted; what the session recorded is in" in err and "session.json, signals.csv, recording.html" in err, err
+    for name in ("session.json", "signals.csv", "recording.html"):
+        assert (tmp_path / "a" / name).stat().st_size > 0, name
+    assert json.loads((tmp_path / "a" / "session.json").read_text())

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 from conftest import SCENARIOS
-from helpers import signals_digest
+from helpers import signals_digest, with_blocks
 
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
@@ -18,8 +18,8 @@ BASE = (SCENARIOS / "case_b.yaml").read_text()
 
 
 def _yaml(extra):
-    """case_b.yaml with one more top-level block, e.g. 'controller: {k_P: [...]}' merged by hand."""
-    return load_scenario_text(BASE + "\n" + extra)
+    """case_b.yaml with one of its top-level blocks replaced, e.g. 'controller: {k_P: [...]}'."""
+    return load_scenario_text(with_blocks(BASE, extra))
 
 
 BAD = [
@@ -92,7 +92,7 @@ FILE_MISTAKES = [
      "line 2, column 18: unknown key 'environment[0].stifness'; did you mean environment[0].stiffness?"),
     ("trajectory:\n  start_W: 0.3\n", "line 2, column 12: trajectory.start_W = 0.3: expected a list of numbers"),
     ("plant_config:\n  time_stp: 0.001\n", "line 2, column 3: unknown key 'plant_config.time_stp'; did you mean plant_config.time_step?"),
-    ("controller:\n  law: [KD]\n", "line 2, column 8: controller.law = 'a list': expected a string"),
+    ("controller:\n  law: [KD]\n", "line 2, column 8: controller.law = '[KD]': expected a string"),
     ("gravity: maybe\n", "line 1, column 10: gravity = 'maybe': expected true or false"),
     ("robot: !Puu3\n  model: panda.urdf\n", "line 2, column 3: unknown key 'robot.model'; one of the keys of robot (!Puu3): leg_inertia"),
     ("robot: !Serial\n  leg_inertia: point_mass\n", "line 2, column 3: unknown key 'robot.leg_inertia'; one of the keys of robot (!Serial)"),

@@ -1,4 +1,5 @@
-"""Installed as a user installs it: a built wheel, not editable, run from a folder outside the repository."""
+"""Installed as a user installs it: a built wheel, not editable, run from a folder outside the
+repository: one distribution, the compiled laws inside it."""
 
 import json
 import shutil
@@ -12,11 +13,12 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-pytestmark = pytest.mark.slow  # builds a wheel and a virtual environment (about 20 s)
+pytestmark = pytest.mark.slow  # builds a wheel, compiling the laws, and a virtual environment (about 3 minutes)
 
 
-def test_wheel_carries_the_models_and_runs_a_shipped_scenario(tmp_path):
-    # Built from a copy of the sources, so that setuptools' build/ folder is not left in the checkout.
+def test_wheel_carries_the_models_and_the_compiled_laws_and_runs_a_shipped_scenario(tmp_path):
+    # Built from a copy of the sources (no build/ folder left in the checkout), offline: the build
+    # requirements are the test environment's (pyproject.toml's, pinned).
     src = tmp_path / "src"
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "build", "dist", "results", "*.egg-info",
                                                              "__pycache__", ".pytest_cache", "examples_out"))
@@ -38,14 +40,16 @@ def test_wheel_carries_the_models_and_runs_a_shipped_scenario(tmp_path):
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     shutil.copy(ROOT / "scenarios" / "case_b.yaml", outside / "b.yaml")
-    where = subprocess.run([py, "-c", "import kdhd_drake, importlib.resources as r; print(kdhd_drake.__file__); "
-                            "print(sorted(p.name for p in r.files('kdhd_drake.models').iterdir()))"],
+    where = subprocess.run([py, "-c", "import kdhd_drake, kdhd_drake_native, importlib.resources as r; print(kdhd_drake.__file__); "
+                            "print(sorted(p.name for p in r.files('kdhd_drake.models').iterdir())); "
+                            "print(kdhd_drake_native.__file__)"],
                            check=True, capture_output=True, text=True, cwd=outside).stdout.splitlines()
     assert str(ROOT) not in where[0] and "site-packages" in where[0]
     assert "3puu.sdf" in where[1] and "scara.sdf" in where[1]
+    assert where[2].startswith(str(env_dir)), where[2]  # (the wheel's own compiled laws, not this checkout's)
     exe = env_dir / "bin" / "kdhd-drake"
     run = subprocess.run([exe, "run", "b.yaml", "--out", "out"], capture_output=True, text=True, cwd=outside)
-    assert run.returncode == 0, run.stderr
+    assert run.returncode == 0, run.stderr  # (controller.implementation: compiled, the default)
     m = json.loads((outside / "out" / "metrics.json").read_text())
     # Case B's KDHDc steady state is K^-1 F = (100/2e4, 100/2e4, 100/1e3) m, from the installed model.
     assert m["final_displacement_mm"] == pytest.approx([5.0, 5.0, 100.0], rel=1e-3)

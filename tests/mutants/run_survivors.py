@@ -78,11 +78,11 @@ M = [
  ("19 compiled yaw wrap without its negative branch", "native/src/laws.hpp", "      if (m < 0) m += two_pi;\n", "",
   "tests/systems/test_compiled_law.py -k wraps"),
 ]
-NATIVE = "native/"  # a mutation there is built (pip install ./native, a few minutes) before its tests, and after
+NATIVE = "native/"  # a mutation there is built (make native: the editable install again, a few minutes) before its tests, and after
 
 
 def _build_native():
-    subprocess.run(f"{ROOT}/.venv/bin/python -m pip install -q -c constraints.txt ./native", shell=True, cwd=ROOT, check=True,
+    subprocess.run(f"{ROOT}/.venv/bin/python -m pip install -q -c constraints.txt --no-deps -e .", shell=True, cwd=ROOT, check=True,
                    capture_output=True)
 
 

@@ -47,6 +47,45 @@ def test_the_loop_limits_its_speed_and_offset_and_stops_integrating_there():
                                 memory=10), **bad})
 
 
+@pytest.mark.parametrize("lam", [0.62, 1.0])
+def test_held_back_by_its_limiter_the_fractional_integral_holds_exactly_what_was_applied(lam):
+    """Conditioned integration: on every sample the limiter holds back, the loop's own sum over its
+    new history, kp e + ki Ts^lambda sum_j w_j h_j (the weights in closed form), is the offset
+    applied; so the first free sample moves on from there (no jump) in the error's direction."""
+    loop = ForceLoop(setpoint=18.0, kp=1e-5, ki=0.004, lam=lam, Ts=0.005, max_speed=0.02, max_offset=0.05, memory=5000)
+    j = np.arange(5000)
+    w = np.exp([math.lgamma(k + lam) - math.lgamma(lam) - math.lgamma(k + 1) for k in j])
+    limited = 0
+    for k in range(400):
+        force = 0.0 if k < 200 else 30.0  # (no contact, then a force above the setpoint: both ways)
+        before = loop.offset
+        offset = loop.step(force)
+        e = 18.0 - force
+        h = np.asarray(loop.history)
+        u = loop.kp * e + loop.ki * 0.005**lam * float(w[:len(h)] @ h)
+        if abs(offset - before) >= 0.02 * 0.005 * (1 - 1e-12):
+            limited += 1
+            assert u == pytest.approx(offset, rel=1e-9, abs=1e-15), k
+    assert limited > 100
+
+
+@pytest.mark.slow
+def test_a_rate_limited_half_order_integral_on_a_stiff_wall_settles_without_a_limit_cycle():
+    """The issue's case: ki = 0.004 m/(N s^lambda), lambda = 0.62, on a 3e4 N/m wall (force_press,
+    20 N): with the integral stopped at the limit (the former rule) the limiter engaged on a third
+    of the samples and the force cycled by a newton; conditioned, the limiter lets go after the
+    approach, the force's swing over a second shrinks below 1% of the setpoint, and it is within 2%
+    of the setpoint at the end (40 s: the half-order integral converges as a power of t, slowly)."""
+    s = with_changes(load_scenario(SCENARIOS / "force_press.yaml"), {"environment[0].stiffness": 3e4, "force.ki": 0.004,
+                                                                    "force.order": 0.62, "duration": 40.0})
+    sig = simulate(s)
+    F, t, offset = sig["Fc"][:, 2], sig.t, sig["force"][:, 2]
+    speed = np.abs(np.diff(offset)) / 0.005
+    assert np.count_nonzero(np.isclose(speed[t[1:] > 5.0], 0.02)) == 0  # (no sample at the limit after the approach)
+    last = t > 39.0
+    assert np.ptp(F[last]) < 0.01 * 20.0 and abs(F[-1] - 20.0) < 0.02 * 20.0, (np.ptp(F[last]), F[-1])
+
+
 @pytest.mark.parametrize("k_e", [1e4, 1e6])
 def test_at_rest_on_a_wall_the_force_is_the_setpoint_and_impedance_alone_the_series_stiffness_force(k_e):
     # The 3-PUU (k = 1000 N/m along z, KDHDc: its static stiffness is k): the reference 20 mm past

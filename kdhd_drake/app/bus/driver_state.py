@@ -9,6 +9,9 @@ from __future__ import annotations
 import collections
 
 SUCCESS_WINDOW = 100  # cycles: libfranka's control_command_success_rate is over the last 100
+# FCI: "After 20 consecutively dropped packets, the robot will stop with the
+# communication_constraints_violation error" (libfranka's docs/network_requirements.rst).
+FCI_MAX_CONSECUTIVE_LOST = 20
 
 
 class DriverState:
@@ -19,17 +22,22 @@ class DriverState:
       (``ages_from_utime``: the Franka driver) and from its arrival otherwise (the iiwa driver;
       lock-step: the robot's clock for both);
     * :meth:`expired`: the held command older than ``expiry_us`` while the robot is controlled;
-    * :meth:`end_cycle`: the cycle's success (a new valid command in it) into the window; a rate
-      below ``min_success_rate`` over a full window is a reflex (communication_constraints_violation);
+    * :meth:`end_cycle`: the cycle's success (a new valid command in it) into the window; a run of
+      ``max_consecutive_lost`` cycles without one (the FCI's rule: 20), or a rate below
+      ``min_success_rate`` over a full window (a rule of ours, 0: none), is a reflex
+      (communication_constraints_violation). As the FCI's accounting, it starts with the first
+      valid command (the wait for a controller is not charged to it);
     * :meth:`enter_reflex` / :meth:`recover`: commands refused until an error recovery, which
       starts the window afresh (the cycles of the reflex do not count against the next);
     * :attr:`mode`: libfranka's robot mode: ``idle`` before the first command, ``reflex`` in a
       reflex, ``move`` otherwise (holding itself after an expiry is still the driver's control)."""
 
     def __init__(self, expiry_us: float, min_success_rate: float = 0.0, ages_from_utime: bool = False,
-                 window: int = SUCCESS_WINDOW):
+                 window: int = SUCCESS_WINDOW, max_consecutive_lost: int = 0):
         self.expiry_us, self.min_success_rate, self.ages_from_utime = float(expiry_us), float(min_success_rate), ages_from_utime
+        self.max_consecutive_lost = int(max_consecutive_lost)
         self.recent = collections.deque(maxlen=window)
+        self.consecutive_lost = 0
         self.held_since_us: float | None = None  # the held command's age is counted from this
         self.started = False  # a first valid command has come
         self.safe = False  # holding itself (the watchdog's or a reflex's safe state)
@@ -60,14 +68,20 @@ class DriverState:
     def success_rate(self) -> float:
         return sum(self.recent) / len(self.recent) if self.recent else 0.0
 
-    def end_cycle(self, cycle: int) -> bool:
-        """The cycle's success into the window; True when the rate over a full window falls below
-        the minimum (the caller enters the reflex)."""
+    def end_cycle(self, cycle: int) -> str | None:
+        """The cycle's success into the window; the reflex's reason when a rule trips (the caller
+        enters the reflex), else None."""
         if not self.started or self.in_reflex:
-            return False
-        self.recent.append(self.last_valid_cycle == cycle)
-        return (self.min_success_rate > 0 and len(self.recent) == self.recent.maxlen
-                and self.success_rate() < self.min_success_rate)
+            return None
+        ok = self.last_valid_cycle == cycle
+        self.recent.append(ok)
+        self.consecutive_lost = 0 if ok else self.consecutive_lost + 1
+        if self.max_consecutive_lost > 0 and self.consecutive_lost >= self.max_consecutive_lost:
+            return f"{self.consecutive_lost} consecutive cycles without a valid command (the FCI's limit: {self.max_consecutive_lost})"
+        if self.min_success_rate > 0 and len(self.recent) == self.recent.maxlen and self.success_rate() < self.min_success_rate:
+            return (f"control_command_success_rate {self.success_rate():.2f} < {self.min_success_rate:g} over the last "
+                    f"{self.recent.maxlen} cycles")
+        return None
 
     def enter_reflex(self):
         self.in_reflex, self.safe = True, True
@@ -83,4 +97,5 @@ class DriverState:
             return False
         self.in_reflex = self.recovery_asked = False
         self.recent.clear()
+        self.consecutive_lost = 0
         return True

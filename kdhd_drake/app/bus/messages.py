@@ -303,6 +303,9 @@ def bus_setup(scenario, messages: str | None = None, **overrides):
         raise ConfigError("driver.command_expiry_s", driver.command_expiry_s, "a time in seconds > 0")
     if not (isinstance(driver.min_command_success_rate, (int, float)) and 0 <= driver.min_command_success_rate <= 1):
         raise ConfigError("driver.min_command_success_rate", driver.min_command_success_rate, "a rate in [0, 1]")
+    n_lost = driver.max_consecutive_lost_cycles
+    if isinstance(n_lost, bool) or not isinstance(n_lost, int) or n_lost < 0:
+        raise ConfigError("driver.max_consecutive_lost_cycles", n_lost, "a whole number of cycles >= 0 (0: none)")
     if not driver.lockstep_wait_s > 0:
         raise ConfigError("driver.lockstep_wait_s", driver.lockstep_wait_s, "a time in seconds > 0")
     if not driver.channel_prefix:

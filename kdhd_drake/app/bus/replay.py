@@ -37,7 +37,9 @@ def replay(log_path, scenario, out=None, lockstep: bool = True, messages: str | 
         events = [(e.channel, bytes(e.data)) for e in lcm.EventLog(str(path), "r")]
     except (OSError, ValueError) as err:
         raise ConfigError("LOG", str(log_path), f"an LCM log file ({err})") from err
-    recorded, produced, statuses, k_first = [], {}, 0, None
+    import kdhd_drake_native as native
+
+    recorded, produced, statuses, repeated, k_first = [], {}, 0, 0, None
     wall_stamped = msgs.wall_clock_commands and not lockstep
     for channel, data in events:
         if channel == cmd:
@@ -45,6 +47,7 @@ def replay(log_path, scenario, out=None, lockstep: bool = True, messages: str | 
         elif channel == st:
             statuses += 1
             k = answerer.answer(data)
+            repeated += k == native.REPEAT  # (the robot sends a status again while it waits for its command)
             if k >= 0:
                 k_first = k if k_first is None else k_first
                 produced.setdefault(msgs.command_type.decode(answerer.command()).utime if not wall_stamped else k,
@@ -61,7 +64,8 @@ def replay(log_path, scenario, out=None, lockstep: bool = True, messages: str | 
                     same += 1
                 elif first_difference is None:
                     first_difference = utime
-    summary = {"log": str(path), "statuses": statuses, "samples": answerer.k_done + 1 - (k_first or 0),
+    summary = {"log": str(path), "statuses": statuses, "statuses_repeated": repeated,
+               "samples": answerer.k_done + 1 - (k_first or 0),
                "recorded_commands": len(recorded), "compared": compared, "equal_bit_for_bit": same,
                "first_difference_utime": first_difference, "channels": [st, cmd]}
     if out is not None:

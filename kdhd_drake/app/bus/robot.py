@@ -81,7 +81,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     command is kept until it expires (Panda: its utime more than ``command_expiry_s`` from the wall
     clock, and one that arrives so is dropped with the held one; iiwa: that long since it arrived),
     then the robot holds itself until a new one comes; in real time the newest arrival wins,
-    whatever its utime. Below ``min_command_success_rate`` over the last 100 cycles: a reflex."""
+    whatever its utime. ``max_consecutive_lost_cycles`` cycles in a row without a valid command (the
+    FCI's 20), or a success rate below ``min_command_success_rate`` over the last 100: a reflex."""
     import bisect
 
     from pydrake.lcm import DrakeLcm
@@ -118,7 +119,8 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     # A health fault (a joint at its limit, a loop opened) puts the robot in a reflex: safe, its
     # status still published, commands refused until an error recovery (any message on
     # PREFIX_RECOVER, as the driver's automatic error recovery), as a real robot does.
-    state = DriverState(expiry_us, driver.min_command_success_rate, ages_from_utime=msgs.wall_clock_commands and not lockstep)
+    state = DriverState(expiry_us, driver.min_command_success_rate, ages_from_utime=msgs.wall_clock_commands and not lockstep,
+                        max_consecutive_lost=driver.max_consecutive_lost_cycles)
     bus.Subscribe(recover_channel(prefix), lambda data: state.ask_recovery())
     bus.SubscribeAllChannels(on_other)
     internal.Subscribe(status_channel(prefix), lambda data: outbox.append(data))
@@ -301,9 +303,9 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                 watchdog(t + (j - 1) * h)
                 if j < steps:
                     advance(t + j * h - before)
-        if state.end_cycle(k):  # (the rate of valid commands over the last 100 cycles, as the Franka's)
-            reflex_now(t, f"communication_constraints_violation (control_command_success_rate {state.success_rate():.2f} < "
-                          f"{state.min_success_rate:g} over the last {state.recent.maxlen} cycles)")
+        lost = state.end_cycle(k)  # (the FCI's: a run of cycles without a valid command; ours: a low success rate)
+        if lost:
+            reflex_now(t, f"communication_constraints_violation ({lost})")
         if progress and k % 200 == 0:
             print(f"robot: t = {t:.3f} s{' (safe)' if state.safe else ''}", flush=True)
     log.unchecked = len(inbox)
