@@ -10,7 +10,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: install native reproduce test test-fast lint bench docs clean-venv
+.PHONY: install native check-cxx reproduce test test-fast lint bench docs clean-venv
 
 # Every dependency at the tested version of constraints.txt (the README's numbers come from it);
 # pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
@@ -18,10 +18,12 @@ OUT ?= results
 # nanobind), built by scikit-build-core with the pinned build requirements of pyproject.toml (about
 # 3 minutes); they need a C++17 compiler.
 CXX_CHECK := printf 'int main() { if constexpr (sizeof(int) > 0) return 0; }' | $${CXX:-c++} -std=c++17 -x c++ - -o /dev/null
-$(BIN)/.installed: pyproject.toml constraints.txt native/CMakeLists.txt $(wildcard native/src/* native/kdhd_drake_native/*.py)
-	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
+check-cxx:
 	@$(CXX_CHECK) 2>/dev/null || { echo "error: the compiled laws need a C++17 compiler (g++ >= 9 or clang >= 10) as c++ or \$$CXX;" \
 		"on Debian or Ubuntu: sudo apt install g++ (CMake and Ninja come from PyPI with the build)" >&2; exit 1; }
+
+$(BIN)/.installed: pyproject.toml constraints.txt native/CMakeLists.txt $(wildcard native/src/* native/kdhd_drake_native/*.py) | check-cxx
+	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
 	@if [ -x $(BIN)/python ] && ! $(BIN)/python -c 'import sys; sys.exit(sys.version_info < (3, 12))'; then \
 		echo "$(VENV) has a Python older than 3.12: making it anew with $(PYTHON)"; rm -rf $(VENV); fi
 	$(PYTHON) -m venv $(VENV)
@@ -33,7 +35,7 @@ $(BIN)/.installed: pyproject.toml constraints.txt native/CMakeLists.txt $(wildca
 	touch $@
 
 # The compiled laws built again after a change in native/ (the editable install, rebuilt).
-native:
+native: check-cxx
 	$(BIN)/python -m pip install --progress-bar off -c constraints.txt --no-deps -e .
 
 install: $(BIN)/.installed

@@ -335,7 +335,8 @@ def main(argv=None) -> int:
                 if args.print:
                     print(text, end="")
                 done = "printed in the new form, the file left as it is" if args.print else "migrated"
-                print(f"{f}: {'; '.join(notes) if notes else done}", file=sys.stderr if args.print else sys.stdout)
+                print(f"{f}: {'; '.join(notes + [done]) if args.print else ('; '.join(notes) or done)}",
+                      file=sys.stderr if args.print else sys.stdout)
         elif args.command == "write-model":
             from ..robots import stewart
             from ..robots.model_files import models_dir

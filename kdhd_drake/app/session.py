@@ -70,7 +70,7 @@ class Session:
         from ..scenario.diagram import build_diagram
         from ..scenario.resolve import resolve
 
-        self.r = r = resolve(scenario, history_capacity=N_MAX)
+        self.r = r = resolve(scenario, min_history=N_MAX)
         self.task = r.law.kinematics.task
         self.live = LiveGains(r, self.transition_s, N_MAX)  # (a reset: the scenario's gains again)
         self.handles = build_diagram(r, meshcat=self.meshcat, live_gains=True,

@@ -33,8 +33,9 @@ def native_module():
         import kdhd_drake_native
     except ImportError as err:
         raise ConfigError("controller.implementation", "compiled", (
-            "the compiled laws, which are not installed here (kdhd_drake_native: " + str(err) + "). `make install` "
-            "builds them (it needs a C++17 compiler: g++ >= 9 or clang >= 10); or set controller.implementation: python")) from err
+            "the compiled laws, which are not installed here (kdhd_drake_native: " + str(err) + "). `make install` or "
+            "`pip install .` builds them into the package (it needs a C++17 compiler: g++ >= 9 or clang >= 10); or set "
+            "controller.implementation: python")) from err
     return kdhd_drake_native
 
 

@@ -65,10 +65,9 @@ class ForceLoop:
         u_k = kp e_k + ki I^lambda(e)_k,  I^lambda(e)_k = Ts^lambda sum_j w_j e_(k-j)  (GL, order -lambda)
 
     taken as Delta_k = u_k limited to |Delta_k - Delta_(k-1)| <= max_speed Ts and |Delta_k| <=
-    max_offset. Anti-windup: while the limit holds Delta back, the sample entering the integral's
-    history is the one that makes u_k = Delta_k (:meth:`conditioned_sample`: the integral holds what
-    was applied). Contact lost (F = 0): the reference moves toward the surface at max_speed at
-    most, never faster.
+    max_offset. Anti-windup: while the limit holds Delta back in the error's direction, the
+    integral's value holds (:meth:`held_sample`: for lambda = 1 the sample's error enters as 0).
+    Contact lost (F = 0): the reference moves toward the surface at max_speed at most, never faster.
     """
 
     setpoint: float
@@ -98,18 +97,17 @@ class ForceLoop:
         h = np.asarray(history[: self.memory], dtype=float)
         return float(self.Ts**self.lam * (self._w[: len(h)] @ h))
 
-    def conditioned_sample(self, delta: float, e: float, history) -> float:
-        """The newest sample of the integral's history that makes the loop's output the offset
-        applied, kp e + ki Ts^lambda (w_0 x + sum_(j >= 1) w_j e_(k-j)) = delta  # anti-windup of a rate-limited GL integral
+    def held_sample(self, history) -> float:
+        """The newest sample of the integral's history that holds its value: Ts^lambda (w_0 x +
+        sum_(j >= 1) w_j e_(k-j)) = I_(k-1)  # anti-windup of a rate-limited GL integral
 
-        Conditioned integration (Hanus, Kinnaert and Henrotte 1987) for the fractional integral:
-        stopping the integral (its sample 0) is not enough at lambda < 1, where the GL sum of the
-        samples already kept still moves from sample to sample (its weights decay), and the first
-        weight ki Ts^lambda alone can ask more than max_speed Ts of the offset; with the history
-        made consistent with the limited output, the output leaves the limit without a jump and
-        the sum holds what was applied."""
+        Conditional integration for the fractional integral: at lambda = 1 the sample is 0 (the
+        integral stops, the usual rule); at lambda < 1 a 0 is not enough, since the GL sum of the
+        samples already kept still moves from sample to sample (its weights decay), so that while
+        the limiter holds, the integral forgets and the output cycles in and out of the limit."""
+        before = self.integral(history[1:])
         rest = float(self.Ts**self.lam * (self._w[1:len(history[: self.memory])] @ np.asarray(history[1: self.memory], dtype=float)))
-        return (delta - self.kp * e - self.ki * rest) / (self.ki * self.Ts**self.lam * self._w[0])
+        return (before - rest) / (self.Ts**self.lam * self._w[0])
 
     def step(self, force: float) -> float:
         """The offset Delta_k for the measured force ``force`` (the loop's state moves on)."""
@@ -119,8 +117,8 @@ class ForceLoop:
         step = self.max_speed * self.Ts
         delta = min(max(u, self.offset - step), self.offset + step)
         delta = min(max(delta, -self.max_offset), self.max_offset)
-        if delta != u and self.ki > 0:  # held back: the integral conditioned on what was applied
-            history[0] = self.conditioned_sample(delta, e, history)
+        if delta != u and (u - delta) * e > 0 and self.ki > 0:  # held back in the error's direction: the integral holds
+            history[0] = self.held_sample(history)
         self.history = history[: self.memory]
         self.offset = delta
         return delta

@@ -359,25 +359,27 @@ class SerialRobot(Robot):
         if len(guess) != kin.num_q:
             raise ConfigError(robot_key("q_guess"), self.serial.q_guess, f"{kin.num_q} joint positions")
         x_start = np.asarray(x_start, dtype=float)
+        unreachable = None
         try:
             q = kin.inverse(x_start, guess)
-        except WorkspaceError:
-            q = None
+        except WorkspaceError as err:
+            q, unreachable = None, err
         if not self.serial.q_guess and (q is None or not self._within_limits(q)):
-            # No guess given, and the default one lands on a joint's limit (or nowhere): from the
+            # No guess given, and the default one lands beyond a joint's limit (or nowhere): from the
             # middle of every joint's range instead (a pose a 6- or 7-joint arm can move from).
             lo, hi = self.position_limits
             middle = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.3)
             try:
                 q = kin.inverse(x_start, middle)
-            except WorkspaceError:
-                q = None
-        if q is None or not self._within_limits(q):
-            where = ("reaches no pose" if q is None else
-                     f"ends beyond a joint's limit (q = {np.round(q, 4).tolist()})")
+            except WorkspaceError as err:
+                q, unreachable = None, unreachable or err
+        if q is None:
+            raise unreachable  # (not reachable from either guess: the workspace's error, as before)
+        if not self._within_limits(q):
             raise ConfigError(robot_key("q_guess"), self.serial.q_guess or "empty",
                               f"joint positions near the start pose {np.round(x_start, 4).tolist()} (the inverse kinematics "
-                              f"from it {where}; robot.coordinates = {self.serial.coordinates!r} is the task space it solves in)")
+                              f"from it ends beyond a joint's limit, q = {np.round(q, 4).tolist()}; robot.coordinates = "
+                              f"{self.serial.coordinates!r} is the task space it solves in)")
         if kin.redundant and not self.serial.nullspace.posture:
             kin.q_nullspace = q.copy()
         return q

@@ -384,7 +384,7 @@ def controller_signals(logs: dict, kinematics, current=None) -> dict:
 
 @dataclass(eq=False)
 class ControllerSide:
-    """The controller as a program (for :mod:`kdhd_drake.app.bridge`): the ImpedanceController and
+    """The controller as a program (for :mod:`kdhd_drake.app.bus.controller`): the ImpedanceController and
     its reference fed by the given measurement ports, and the controller-side loggers (q, tau,
     diagnostics)."""
 

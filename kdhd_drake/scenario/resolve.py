@@ -337,13 +337,13 @@ def make_robot(scenario: Scenario) -> Robot:
     return robot_class(config).from_config(config, scenario.gravity, scenario.plant_config, scenario.controller.orientation_error)
 
 
-def resolve(scenario: Scenario, check_reference: bool = True, history_capacity: int | None = None) -> ResolvedScenario:
+def resolve(scenario: Scenario, check_reference: bool = True, min_history: int | None = None) -> ResolvedScenario:
     """Check everything that can be checked before simulating (:func:`_resolve`); a scenario read
     from a file names the file, line and column of a bad value, as its type errors do.
-    ``history_capacity``: a GL history of at least that many samples, so that n can grow live (the
-    interactive session's)."""
+    ``min_history``: a GL history of at least that many samples, so that n can grow live (the
+    interactive session's; :func:`history_capacity`)."""
     try:
-        return _resolve(scenario, check_reference, history_capacity)
+        return _resolve(scenario, check_reference, min_history)
     except ConfigError as err:
         origin = source_of(scenario)
         if origin is None or any(err.parameter == k or err.parameter.startswith((k + ".", k + "[")) for k in origin[2]):

@@ -338,7 +338,7 @@ class Scenario:
     driver: Optional[Union[IiwaDriver, PandaDriver]] = documented(None, doc=(
         "The bus driver of `kdhd-drake robot` / `controller`, a variant: `!IiwaDriver` (lcmt_iiwa_*, any robot) or "
         "`!PandaDriver` (lcmt_panda_*, as the Franka driver); null: the Panda's for the Panda model, the iiwa's otherwise. "
-        "The command line's --messages, --channel-prefix, --gravity-by, --command-timeout and --lockstep-wait override it."))
+        "The command line's --messages, --channel-prefix, --gravity-by, --command-expiry and --lockstep-wait override it."))
     gravity: bool = documented(False, doc=(
         "g = 9.81 m/s^2 along -z_W in the plant, compensated by the controller's tau_g (the paper's case studies run without it)."))
     plant_config: MultibodyPlantConfig = documented(factory=default_plant_config, doc=(

@@ -30,3 +30,12 @@ class GravityEffortAdder(LeafSystem):
         x = self._kin.forward(q) if self._kin.kind == "parallel" else None
         tau_g = self._kin.gravity_effort(q, x)
         output.SetFromVector(np.asarray(self._tau.Eval(context)) + self._sign * tau_g)
+
+
+def with_gravity(builder, kinematics, q_port, torque_port, sign: float):
+    """torque + sign tau_g(q), tau_g from ``kinematics`` (the model the controller uses): a
+    :class:`GravityEffortAdder` in ``builder``, wired to the two ports; its output port."""
+    add = builder.AddSystem(GravityEffortAdder(kinematics, sign))
+    builder.Connect(torque_port, add.GetInputPort("tau"))
+    builder.Connect(q_port, add.GetInputPort("q"))
+    return add.GetOutputPort("tau_out")

@@ -331,7 +331,8 @@ def _stale_vandal(url, kind, stop, sent):
     from drake import lcmt_iiwa_command, lcmt_iiwa_status, lcmt_panda_command, lcmt_panda_status
     from pydrake.lcm import DrakeLcm
 
-    from kdhd_drake.app.bridge import PandaMessages, wall_utime
+    from kdhd_drake.app.bus.messages import PandaMessages
+    from kdhd_drake.app.bus.transport import wall_utime
 
     lcm, seen = DrakeLcm(url), {}
     status_type, prefix = (lcmt_iiwa_status, "KDHD") if kind == "iiwa" else (lcmt_panda_status, "PANDA")
@@ -549,7 +550,8 @@ def test_the_gravity_moved_to_the_robot_is_pinocchios_generalized_gravity():
 
 
 def test_panda_commands_are_checked_as_the_franka_driver_checks_them():
-    from kdhd_drake.app.bridge import PandaMessages, wall_utime
+    from kdhd_drake.app.bus.messages import PandaMessages
+    from kdhd_drake.app.bus.transport import wall_utime
 
     m = PandaMessages()
     good = m.zero_command(7, 5000)

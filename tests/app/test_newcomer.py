@@ -246,3 +246,21 @@ def test_a_minimal_panda_scenario_runs_or_names_the_keys_that_fit_the_robot(tmp_
     # said at resolve, naming q_guess and the coordinates, not as a joint at its limit at t = 0.
     with pytest.raises(ConfigError, match=r"robot\.q_guess.*robot\.coordinates = 'pose'"):
         resolve(load_scenario_text(text)).robot.start_joint_positions(np.array([1.0, 0, 0, 0, 0.4, 0.0, 0.5]))
+
+
+def test_modes_md_has_whole_entries_and_points_to_modes_csv_for_the_rest(tmp_path):
+    import csv
+    import re
+
+    from kdhd_drake.app.frequency import impedance
+    from kdhd_drake.scenario.schema import load_scenario
+
+    impedance(tmp_path, load_scenario(SCENARIOS / "arm_pose_step.yaml"), measure=False, laws=("KDHD",))
+    row = next(ln for ln in (tmp_path / "modes.md").read_text().splitlines() if ln.startswith("| KDHD"))
+    entries = row.split("|")[4].strip().split("; ")
+    n_modes = sum(1 for r in csv.DictReader(open(tmp_path / "modes.csv")) if float(r["frequency_hz"]) > 0.01)
+    shown = [e for e in entries if not e.startswith("and ")]
+    assert all(re.fullmatch(r"\d+\.\d\d Hz, ζ -?\d+\.\d\d", e) for e in shown), entries  # (no entry cut)
+    assert len(shown) == min(8, n_modes)
+    if n_modes > 8:
+        assert entries[-1] == f"and {n_modes - 8} more in modes.csv"

@@ -46,13 +46,13 @@ def _imports(path: Path):
 @pytest.mark.parametrize("layer", LAYERS)
 def test_no_import_points_up_a_layer(layer):
     allowed = set(LAYERS[:LAYERS.index(layer) + 1])
-    files = sorted((PACKAGE / layer).glob("*.py"))
+    files = sorted((PACKAGE / layer).rglob("*.py"))  # (every subpackage too: app/bus)
     assert files
     bad = []
     for f in files:
         for line, target in _imports(f):
             if target in LAYERS and target not in allowed:
-                bad.append(f"{f.name}:{line} imports {target}")
+                bad.append(f"{f.relative_to(PACKAGE)}:{line} imports {target}")
             if layer == "core" and target == "pydrake":
-                bad.append(f"{f.name}:{line} imports pydrake")
+                bad.append(f"{f.relative_to(PACKAGE)}:{line} imports pydrake")
     assert not bad, bad

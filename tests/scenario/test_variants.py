@@ -69,6 +69,18 @@ def test_migrate_rewrites_an_old_file_and_leaves_a_new_one(tmp_path, capsys):
     assert s.robot.leg_inertia == "point_mass" and s.gravity is True and s.controller.law == "KD"
 
 
+def test_migrate_print_says_the_file_was_left_as_it_is(tmp_path, capsys):
+    from kdhd_drake.app.cli import main
+
+    old = tmp_path / "old.yaml"
+    old.write_text(OLD_ARM)
+    assert main(["migrate", "--print", str(old)]) == 0
+    captured = capsys.readouterr()
+    assert old.read_text() == OLD_ARM  # (nothing written)
+    assert "printed in the new form, the file left as it is" in captured.err and "migrated" not in captured.err
+    assert "robot: !Serial" in captured.out
+
+
 def test_the_dumped_scenario_holds_only_the_chosen_robot():
     puu3, arm, stewart = (dump_scenario(load_scenario(SCENARIOS / f"{n}.yaml")) for n in ("case_a", "arm_pose_step", "stewart_case_a"))
     assert "leg_inertia" in puu3 and "\n  model:" not in puu3 and "base_radius" not in puu3

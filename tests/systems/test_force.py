@@ -48,34 +48,40 @@ def test_the_loop_limits_its_speed_and_offset_and_stops_integrating_there():
 
 
 @pytest.mark.parametrize("lam", [0.62, 1.0])
-def test_held_back_by_its_limiter_the_fractional_integral_holds_exactly_what_was_applied(lam):
-    """Conditioned integration: on every sample the limiter holds back, the loop's own sum over its
-    new history, kp e + ki Ts^lambda sum_j w_j h_j (the weights in closed form), is the offset
-    applied; so the first free sample moves on from there (no jump) in the error's direction."""
-    loop = ForceLoop(setpoint=18.0, kp=1e-5, ki=0.004, lam=lam, Ts=0.005, max_speed=0.02, max_offset=0.05, memory=5000)
+def test_held_back_by_its_limiter_the_fractional_integral_holds_its_value(lam):
+    """Conditional integration of the GL integral: on every sample the limiter holds back in the
+    error's direction, the integral's own sum over its new history, Ts^lambda sum_j w_j h_j (the
+    weights in closed form), is the one before; at lambda = 1 the sample entering is 0 (the usual
+    rule), at lambda < 1 it is not (a 0 would let the sum decay)."""
+    loop = ForceLoop(setpoint=18.0, kp=0.0, ki=0.004, lam=lam, Ts=0.005, max_speed=0.02, max_offset=0.05, memory=5000)
     j = np.arange(5000)
     w = np.exp([math.lgamma(k + lam) - math.lgamma(lam) - math.lgamma(k + 1) for k in j])
-    limited = 0
+
+    def integral(h):
+        return 0.005**lam * float(w[:len(h)] @ np.asarray(h))
+
+    held = 0
     for k in range(400):
-        force = 0.0 if k < 200 else 30.0  # (no contact, then a force above the setpoint: both ways)
-        before = loop.offset
+        force = 0.0 if k < 300 else 30.0  # (no contact: held back at the speed limit; then a force above the setpoint)
+        before_offset, before = loop.offset, integral(loop.history)
         offset = loop.step(force)
         e = 18.0 - force
-        h = np.asarray(loop.history)
-        u = loop.kp * e + loop.ki * 0.005**lam * float(w[:len(h)] @ h)
-        if abs(offset - before) >= 0.02 * 0.005 * (1 - 1e-12):
-            limited += 1
-            assert u == pytest.approx(offset, rel=1e-9, abs=1e-15), k
-    assert limited > 100
+        if abs(offset - before_offset) >= 0.02 * 0.005 * (1 - 1e-12) and e > 0:
+            held += 1
+            assert integral(loop.history) == pytest.approx(before, rel=1e-9, abs=1e-15), k
+            if lam == 1.0:
+                assert loop.history[0] == 0.0
+    assert held > 100
 
 
 @pytest.mark.slow
 def test_a_rate_limited_half_order_integral_on_a_stiff_wall_settles_without_a_limit_cycle():
     """The issue's case: ki = 0.004 m/(N s^lambda), lambda = 0.62, on a 3e4 N/m wall (force_press,
-    20 N): with the integral stopped at the limit (the former rule) the limiter engaged on a third
-    of the samples and the force cycled by a newton; conditioned, the limiter lets go after the
-    approach, the force's swing over a second shrinks below 1% of the setpoint, and it is within 2%
-    of the setpoint at the end (40 s: the half-order integral converges as a power of t, slowly)."""
+    20 N): with a 0 entering the integral at the limit (the rule of order 1) the limiter engaged on
+    a third of the samples and the force cycled by a newton; with the integral held, the limiter
+    lets go after the approach, the force's swing over a second shrinks below 1% of the setpoint,
+    and it is within 2% of the setpoint at the end (40 s: the half-order integral converges as a
+    power of t, slowly)."""
     s = with_changes(load_scenario(SCENARIOS / "force_press.yaml"), {"environment[0].stiffness": 3e4, "force.ki": 0.004,
                                                                     "force.order": 0.62, "duration": 40.0})
     sig = simulate(s)

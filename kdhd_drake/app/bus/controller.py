@@ -10,8 +10,8 @@ import numpy as np
 
 from ...core.errors import ConfigError
 from ...core.schedule import applied_diagonals
+from ...systems.gravity import with_gravity
 from .messages import bus_setup
-from .robot import with_gravity
 from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, gains_channel, lcm_bus, recover_channel, status_channel, utime_of
 
 
@@ -33,7 +33,7 @@ def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controll
     side = add_controller_side(builder, r, q_port, q_dot_port, live_gains=live_gains)
     torque = side.controller.GetOutputPort("actuation")
     if gravity_by == "robot":
-        torque = with_gravity(builder, r, q_port, torque, -1.0)
+        torque = with_gravity(builder, r.law.kinematics, q_port, torque, -1.0)
     publisher = builder.AddNamedSystem("command_publisher", LcmPublisherSystem.Make(
         channel=command_channel(prefix), lcm_type=msgs.command_type, lcm=internal_lcm, publish_triggers={TriggerType.kForced},
         use_cpp_serializer=True))
@@ -308,7 +308,9 @@ def compiled_path(r) -> bool:
 def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
     """(answerer, logs (diagnostics, tau, q, answered)) of the compiled path for the
     resolved scenario ``r`` and its message set: the program's and the replay's."""
-    import kdhd_drake_native as native
+    from ...core.compiled import native_module
+
+    native = native_module()
 
     from ...core.compiled import CompiledLaw
     from .messages import compiled_layout
@@ -353,7 +355,9 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     status and its command (no simulator, no decoding in Python). Every status that arrives is
     queued and answered in order. Equal to the diagram path's controller, and so to the in-process
     run, sample for sample."""
-    import kdhd_drake_native as native
+    from ...core.compiled import native_module
+
+    native = native_module()
 
     Ts, n = r.Ts, r.n_samples
     answerer, logs = compiled_answerer(r, msgs, lockstep, gravity_by)

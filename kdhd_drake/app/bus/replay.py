@@ -37,7 +37,9 @@ def replay(log_path, scenario, out=None, lockstep: bool = True, messages: str | 
         events = [(e.channel, bytes(e.data)) for e in lcm.EventLog(str(path), "r")]
     except (OSError, ValueError) as err:
         raise ConfigError("LOG", str(log_path), f"an LCM log file ({err})") from err
-    import kdhd_drake_native as native
+    from ...core.compiled import native_module
+
+    native = native_module()
 
     recorded, produced, statuses, repeated, k_first = [], {}, 0, 0, None
     wall_stamped = msgs.wall_clock_commands and not lockstep

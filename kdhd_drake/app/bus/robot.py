@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ...systems.gravity import with_gravity
 from .driver_state import DriverState
 from .messages import bus_setup
 from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, recover_channel, status_channel, utime_of, wall_utime
@@ -50,21 +51,11 @@ def _robot_diagram(r, internal_lcm, prefix, msgs, gravity_by="controller"):
     builder.Connect(torque, torque_commanded)
     # The joints' torque as the drivers measure it (libfranka's tau_J, FRI's measured torque): what
     # the motors apply, with the gravity compensation the robot adds.
-    applied = with_gravity(builder, r, side.q_port, torque, +1.0) if gravity_by == "robot" else torque
+    applied = with_gravity(builder, r.law.kinematics, side.q_port, torque, +1.0) if gravity_by == "robot" else torque
     builder.Connect(applied, side.actuation.get_input_port())
     builder.Connect(applied, torque_measured)
     side.diagram = builder.Build()
     return side, status_pub
-
-
-def with_gravity(builder, r, q_port, torque_port, sign):
-    """torque + sign tau_g(q) (tau_g from the scenario's kinematics, the one the controller uses)."""
-    from ...systems.gravity import GravityEffortAdder
-
-    add = builder.AddSystem(GravityEffortAdder(r.law.kinematics, sign))
-    builder.Connect(torque_port, add.GetInputPort("tau"))
-    builder.Connect(q_port, add.GetInputPort("q"))
-    return add.GetOutputPort("tau_out")
 
 
 

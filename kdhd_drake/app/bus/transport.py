@@ -108,6 +108,10 @@ class BridgeLog:
         if lat.size:
             out["latency_s"] = {"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99)), "max": float(lat.max()),
                                 "count": int(lat.size)}
+            if lat.size > 200:  # the start-up's share: the first 100 against the rest
+                first = lat[:100]
+                out["latency_first_100_s"] = {"median": float(np.median(first)), "max": float(first.max()),
+                                              "over_one_ms": int(np.count_nonzero(first > 1e-3))}
         return out
 
 
