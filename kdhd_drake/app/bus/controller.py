@@ -12,7 +12,7 @@ from ...core.errors import ConfigError
 from ...core.schedule import applied_diagonals
 from ...systems.gravity import with_gravity
 from .messages import bus_setup
-from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, gains_channel, lcm_bus, recover_channel, status_channel, utime_of
+from .transport import DEFAULT_LCM_URL, BusLog, command_channel, gains_channel, lcm_bus, recover_channel, status_channel, utime_of
 
 
 def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controller", live_gains=False):
@@ -79,7 +79,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     sim = Simulator(side.diagram)
     ctx = sim.get_mutable_context()
     times, newest, last_command = [], {}, []
-    log = BridgeLog()
+    log = BusLog()
     watch = RobotModeWatch(msgs, r.law.kinematics.num_q, log, bus, prefix, recover)
     initialized, k_done, utime0 = False, -1, None
     if live is not None:
@@ -365,7 +365,7 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
     pending = []
     bus.Subscribe(status_channel(prefix), pending.append)
     channel = command_channel(prefix)
-    log = BridgeLog()
+    log = BusLog()
     watch = RobotModeWatch(msgs, r.law.kinematics.num_q, log, bus, prefix, recover)
     k_first = None
     t_wall0 = last = time.perf_counter()
@@ -453,6 +453,6 @@ def _write_controller_outputs(out, r, signals, summary):
     metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law,
                **effort_peaks(signals["tau"], [u for _, u in r.robot.signal_spec()["tau"]]),
                "E_tot_N2s": total_effort(signals["t"], signals["tau"]),
-               "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bridge": summary}
+               "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bus": summary}
     write_json(out / "metrics.json", metrics)
 

@@ -10,7 +10,7 @@ import numpy as np
 from ...systems.gravity import with_gravity
 from .driver_state import DriverState
 from .messages import bus_setup
-from .transport import DEFAULT_LCM_URL, BridgeLog, command_channel, lcm_bus, recover_channel, status_channel, utime_of, wall_utime
+from .transport import DEFAULT_LCM_URL, BusLog, command_channel, lcm_bus, recover_channel, status_channel, utime_of, wall_utime
 
 
 def _robot_diagram(r, internal_lcm, prefix, msgs, gravity_by="controller"):
@@ -96,7 +96,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     normal_damping = [j.GetDamping(plant_ctx) for j in actuated]
     bus = lcm_bus(lcm_url, record)
     inbox, outbox = [], []
-    log = BridgeLog()
+    log = BusLog()
     answered = {}  # utime -> when its first valid command arrived
     known = {command_channel(prefix), status_channel(prefix), recover_channel(prefix)}
 

@@ -78,7 +78,7 @@ def lcm_bus(url: str, record=None) -> LcmBus:
 
 
 @dataclass
-class BridgeLog:
+class BusLog:
     """What a side of the bus saw: events (time, what), rejected messages by reason, latencies."""
 
     events: list = field(default_factory=list)

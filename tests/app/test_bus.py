@@ -137,7 +137,7 @@ def test_both_controller_paths_answer_as_the_in_process_run(tmp_path, implementa
     _lockstep(tmp_path, scenario_file)
     pos, eff, sig = _compare(tmp_path, scenario_file)
     assert pos < 1e-12 and eff < 1e-12
-    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]
     assert ctrl["path"] == {"compiled": "compiled", "python": "diagram"}[implementation]
     assert ctrl["samples"] == len(sig.t)
 
@@ -156,7 +156,7 @@ def test_a_gain_schedule_over_the_bus_equals_the_in_process_run_and_a_force_loop
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
     K_x = data[:, header.index("gains_applied_K_x")]  # (what the bus controller applied, logged)
     assert K_x[0] == 2e4 and K_x[-1] == 5000.0
-    assert json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]["path"] == "diagram"
+    assert json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]["path"] == "diagram"
     bad = subprocess.run(EXE + ["controller", str(SCENARIOS / "force_press.yaml"), "--lockstep", "--lcm", _url()],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode != 0 and "force" in bad.stderr and "no force loop on the bus" in bad.stderr, bad.stderr
@@ -222,7 +222,7 @@ def test_watchdog_makes_the_robot_safe_and_a_restarted_controller_resumes(tmp_pa
     # starts the scenario again from where the platform is, and once the start-up has decayed its
     # motion is the in-process run's at the same time of its own (within 2% of the error's peak).
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
-    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    ctrl = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]
     assert data[0, 0] == 0.0 and any("started at the robot's clock" in e["what"] for e in ctrl["events"])
     sig = simulate(load_scenario(s))
     e = data[:, [header.index(f"e_{a}_m") for a in "xyz"]]
@@ -641,7 +641,7 @@ def test_a_robot_clock_an_hour_in_is_the_controllers_time_zero_and_a_clock_going
     for k in range(n):
         state, out = r.law.step(state, k > 0, q, r.reference.value(k * r.Ts).ravel(), np.zeros(7))
         np.testing.assert_allclose(commands[hour + k * 5000], out.tau, rtol=1e-9, atol=1e-9)
-    events = [e["what"] for e in json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]["events"]]
+    events = [e["what"] for e in json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]["events"]]
     assert any("fault: the robot's clock went back" in e for e in events), events
 
 
@@ -940,7 +940,7 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
         u = min((k - k_change) * r.Ts / T, 1.0)
         s = 10 * u**3 - 15 * u**4 + 6 * u**5
         np.testing.assert_allclose(tau[k], before + s * (after - before), rtol=1e-9, atol=1e-9 * np.max(np.abs(after)))
-    bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]
     assert bridge["rejected"] == {"gains message": 2} and bridge["path"] == "diagram"  # (each refused message counted)
     events = [e["what"] for e in bridge["events"]]
     assert any("refused a gains message" in e and "controller.stiffness" in e for e in events), events
@@ -989,7 +989,7 @@ def test_the_controller_reports_a_reflex_the_robot_reports_and_sends_the_recover
     out, err = ctrl.communicate(timeout=60)
     assert ctrl.returncode == (0 if recover else 4), out + err
     assert err.count("the robot reports a reflex") == 1 and "t = 0.100 s" in err, err
-    bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bridge"]
+    bridge = json.loads((tmp_path / "ctrl" / "metrics.json").read_text())["bus"]
     assert bridge["robot_reflexes"] == 1 and bridge["statuses_in_reflex"] == 40
     events = [(e["t_s"], e["what"]) for e in bridge["events"]]
     assert any(t == pytest.approx(20 * r.Ts) and "reports a reflex" in w for t, w in events), events
