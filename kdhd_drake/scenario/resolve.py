@@ -455,11 +455,12 @@ def _say_which_wins(scenario) -> None:
     from ..core.errors import ScenarioWarning
 
     c, written = scenario.controller, _written_controller_keys(scenario)
-    if c.auto_mass and written & {"mass", "mass_P", "inertia_R"}:
-        keys = ", ".join(f"controller.{k}" for k in sorted(written & {"mass", "mass_P", "inertia_R"}))
+    masses = sorted(k for k in written & {"mass", "mass_P", "inertia_R"} if k == "mass" or getattr(c, k))
+    if c.auto_mass and masses:
+        keys = ", ".join(f"controller.{k}" for k in masses)
         warnings.warn(ScenarioWarning(f"controller.auto_mass: true replaces {keys} (the robot's task-space inertia at the "
                                       "start pose wins; remove one)"), stacklevel=3)
-    explicit = sorted(written & {"d_P", "hd_P", "d_R", "hd_R"})
+    explicit = sorted(k for k in written & {"d_P", "hd_P", "d_R", "hd_R"} if getattr(c, k))  # (a dump writes [] for none)
     if "comparison" in written and c.comparison and explicit:
         used = "nothing" if set(explicit) >= ({"d_P", "hd_P", "d_R", "hd_R"} if c.k_R else {"d_P", "hd_P"}) else \
             "the dampings not given"

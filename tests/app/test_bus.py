@@ -459,15 +459,17 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     # for the same reason, so the count is at most every command that reached it.)
     assert reached - log["unchecked_at_end"] <= counted <= len(commands) and reached <= what, (
         counted, reached, log["unchecked_at_end"], what)
-    assert reached >= 0.5 * what  # (most of them reach it, whatever the load)
+    # (How many reach it is the load's: on an idle machine all but the last few, at a load of 3 a
+    # core as few as 1 in 300 was seen. Lock-step counts each exactly: test_bad_messages_....)
     if kind == "panda":
         # Each dropped the held command (the robot holding itself until the controller's next),
         # and the future-stamped copies, taken, did not stop the controller's next from being taken.
-        # (An expired command that comes while the robot already holds itself drops nothing: under
-        # load the controller's next may be late, so at least one drop, each resumed but the last.)
+        # (An expired command that comes while the robot already holds itself drops nothing, and
+        # under load few may reach it: each drop resumed but the last.)
         drops = [e for e in log["events"] if e["what"].startswith("an expired command")]
         resumed = [e for e in log["events"] if "control resumed" in e["what"]]
-        assert len(drops) >= 1 and len(resumed) >= len(drops) - 1
+        assert len(resumed) >= len(drops) - 1
+        assert len(drops) <= counted  # (each drop is an expired command that was counted)
     assert not rejected, rejected
     lat = log["latency_s"]
     assert 0 < lat["count"] <= log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
