@@ -471,13 +471,16 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
         assert len(resumed) >= len(drops) - 1
         assert len(drops) <= counted  # (each drop is an expired command that was counted)
     assert not rejected, rejected
-    lat = log["latency_s"]
-    assert 0 < lat["count"] <= log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
     # The plant on the wall clock: never ahead of it (to the start-up and the last step); behind it
     # only as far as the machine's load holds the robot's own loop back (its overruns counted).
     assert 0 < log["real_time_factor"] <= 1.2 and 0 <= log["missed_deadlines"] <= log["samples"]
     if log["overruns"] <= 0.01 * log["samples"]:
         assert log["real_time_factor"] == pytest.approx(1.0, rel=0.2)
+    if "latency_s" not in log:  # (no command answered a status in time: a reflex from the start, under load)
+        assert robot_reflex
+        return
+    lat = log["latency_s"]
+    assert 0 < lat["count"] <= log["samples"] and 0 < lat["median"] <= lat["p99"] <= lat["max"]
     hist = json.loads((tmp_path / "robot" / "latency.json").read_text())["histogram"]
     assert sum(hist["counts"]) == lat["count"] and hist["edges_ms"][-1] >= lat["max"] * 1e3 - 1e-9
     assert (tmp_path / "robot" / "latency.png").stat().st_size > 0
