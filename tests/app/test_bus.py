@@ -815,8 +815,11 @@ def test_the_panda_keeps_a_command_until_it_expires_and_20_lost_cycles_in_a_row_
         assert 0.6 < reflex[0][0] <= 0.75, events
         before = [m for u, m in seen.items() if 0.1e6 <= u < 0.6e6]
         assert before and all(m.robot_mode == 2 for m in before)
+        # (The rate is of arrivals in each robot cycle: on a loaded machine a command now and then
+        # lands in the next cycle, seen as 0.30 in a fresh clone beside a busy loop on each core.)
         full = [m.control_command_success_rate for u, m in seen.items() if 0.5e6 <= u < 0.6e6]
-        assert all(abs(r - 1 / 3) < 0.02 for r in full), full
+        spread = 0.02 if log["overruns"] <= 0.01 * log["samples"] else 0.06
+        assert all(abs(r - 1 / 3) < spread for r in full), (full, log["overruns"])
     assert log["rejected"].get("in a reflex (an error recovery is needed)", 0) >= 25  # (the ~40 statuses after 0.8 s)
     assert all(m.robot_mode == 4 for u, m in seen.items() if u > reflex[0][0] * 1e6)
 
