@@ -77,27 +77,32 @@ def linear_loop(scenario, M_x=None):
         M_x = r.robot.inertia_at(r.reference.value(0.0).ravel(), plant_config=r.scenario.plant_config)
     if M_x is None:
         return None
-    controller = controller_state_space(r.gains, r.law.filter, r.robot.kinematics.task.num_e)
-    return closed_loop(M_x, controller, r.Ts, r.plant_step if r.robot.stepped_plant_in_analysis else 0.0), M_x
+    return sampled_loop(r, M_x, r.gains), M_x
+
+
+def sampled_loop(r, M_x, gains):
+    """The resolved scenario ``r``'s sampled loop of inertia ``M_x`` under ``gains`` (its own, or a
+    scheduled set), its plant stepped as the robot's analysis says."""
+    controller = controller_state_space(gains, r.law.filter, r.robot.kinematics.task.num_e)
+    return closed_loop(M_x, controller, r.Ts, r.plant_step if r.robot.stepped_plant_in_analysis else 0.0)
 
 
 def unstable_modes(r, M_x=None) -> list[str]:
     """The sampled loop of the resolved scenario ``r`` linearised at its start pose, for the start
     gains and for every gain set its schedule reaches: one line for each set with a mode outside the
-    unit circle (|z| >= 1), naming the set, the mode (|z|, frequency, damping) and the coordinate it
-    moves most; [] when every set is stable there, or for a robot that gives no inertia."""
+    unit circle (|z| >= 1), naming the set, the mode (|z|, frequency, growth rate) and the coordinate
+    it moves most; [] when every set is stable there, or for a robot that gives no inertia."""
     if M_x is None:
         M_x = r.robot.inertia_at(r.reference.value(0.0).ravel(), plant_config=r.scenario.plant_config)
     if M_x is None:
         return []
     task = r.robot.kinematics.task
-    step = r.plant_step if r.robot.stepped_plant_in_analysis else 0.0
     sets = [("the start gains", r.gains)]
     if r.schedule is not None:
         sets += [(f"schedule[{i}] (from t = {t:g} s)", g) for i, (t, _, g) in enumerate(r.schedule.changes)]
     out = []
     for name, gains in sets:
-        loop = closed_loop(M_x, controller_state_space(gains, r.law.filter, task.num_e), r.Ts, step)
+        loop = sampled_loop(r, M_x, gains)
         z, V = np.linalg.eig(loop.A)
         worst = int(np.argmax(np.abs(z)))
         if abs(z[worst]) < 1.0:

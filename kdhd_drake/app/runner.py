@@ -10,7 +10,7 @@ import numpy as np
 from ..core.contact_metrics import contact_metrics
 from ..core.extrapolation import extrapolate_metrics
 from ..core.linear_analysis import mode_table
-from ..core.metrics import integral_absolute_error, max_abs, table3_metrics, total_effort
+from ..core.metrics import integral_absolute_error, max_abs, settling_time, table3_metrics, total_effort
 from ..scenario.resolve import refined
 from ..scenario.run import simulate
 from ..scenario.schema import dump_scenario, load_scenario
@@ -78,7 +78,7 @@ def headline(metrics: dict, wall_s: float | None = None) -> str:
         error = [f"{v:+.3g}" for v in np.subtract(final, expected)]
         if force is not None and kind == "mm":  # (along the force direction the force loop sets the position, not K)
             error = ["force" if n in force["directions"] else v for n, v in zip(names, error)]
-        lines.append(f"  {'steady-state error vs analytic':34s} " + " ".join(f"{v:>10s}" for v in error) + f"  [{unit}]")
+        lines.append(row("steady-state error vs analytic", error, unit, "{}"))
     if force is not None:
         settle = force["settling_time_s"]
         lines.append(f"  {'force along ' + str(force['direction_W']):34s} {force['final_N']:.4g} N against the setpoint "
@@ -143,14 +143,12 @@ def run_metrics(sig) -> dict:
 
 def force_tracking_metrics(sig, translation_names) -> dict:
     """Under force control: the force measured along the direction at the end against its
-    setpoint, when it last entered a 2% band of the setpoint (the settling time; nan if it did
-    not), and the translation coordinates the direction moves (where the position error is the
-    force loop's, not the impedance's)."""
+    setpoint, when it entered a 2% band of the setpoint for good (:func:`~kdhd_drake.core.metrics.settling_time`;
+    nan if it did not), and the translation coordinates the direction moves (where the position
+    error is the force loop's, not the impedance's)."""
     f = sig.scenario.force
     measured, setpoint = sig["force"][:, 0], sig["force"][:, 1]
-    outside = np.flatnonzero(np.abs(measured - setpoint) > 0.02 * abs(f.setpoint))
-    settle = float(sig.t[outside[-1] + 1]) if outside.size and outside[-1] + 1 < len(sig.t) else (
-        float(sig.t[0]) if not outside.size else float("nan"))
+    settle = float(settling_time(sig.t, measured - setpoint, 0.02 * abs(f.setpoint), float(sig.t[0]))[0])
     d = np.asarray(f.direction_W, dtype=float)
     d = d / np.linalg.norm(d)
     axes = [n for n, c in zip(("x", "y", "z"), d) if abs(c) > 1e-9 and n in translation_names]

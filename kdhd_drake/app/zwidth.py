@@ -51,9 +51,8 @@ def zwidth(out, scenario, b: float, delays=(0, 1, 2), axis: int = 0, K_max: floa
     Ks = np.linspace(0.0, K_top, points)
     fig, axes = plt.subplots(2, len(delays), figsize=(4.2 * len(delays), 7.5), squeeze=False)
     results, rows = {}, []
-    for law in LAWS:
-        r = resolve(with_changes(scenario, {"controller.law": law}))
-        ax_law, K, D, HD = scenario_axis(r, law, axis, omega)
+    per_law = {law: scenario_axis(resolve(with_changes(scenario, {"controller.law": law})), law, axis, omega) for law in LAWS}
+    for law, (ax_law, K, D, HD) in per_law.items():
         for j, d in enumerate(delays):
             for i, (free, fixed) in enumerate((("D", dict(HD=HD)), ("HD", dict(D=D)))):
                 if free == "HD" and law == "KD":
@@ -85,9 +84,7 @@ def zwidth(out, scenario, b: float, delays=(0, 1, 2), axis: int = 0, K_max: floa
     plt.close(fig)
     write_csv(out / "zwidth.csv", ["law", "delay_cycles", "free_gain", "K", "lo", "hi"], rows)
     lines = ["| law | delay [cycles] | the scenario's gains passive? | largest K passive at its D and HD [N/m] |", "|---|---|---|---|"]
-    for law in LAWS:
-        r = resolve(with_changes(scenario, {"controller.law": law}))
-        ax_law, K, D, HD = scenario_axis(r, law, axis, omega)
+    for law, (ax_law, K, D, HD) in per_law.items():
         for d in delays:
             (_, lo, hi), = z_width(ax_law, [K], b, d, HD=HD)
             passive = bool(np.isfinite(lo) and lo <= D <= hi)

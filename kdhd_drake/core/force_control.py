@@ -106,6 +106,7 @@ class ForceLoop:
         samples already kept still moves from sample to sample (its weights decay), so that while
         the limiter holds, the integral forgets and the output cycles in and out of the limit."""
         before = self.integral(history[1:])
+        # (the same weights over the same samples as before's at lambda = 1, where w_j = 1: x = 0 exactly)
         rest = float(self.Ts**self.lam * (self._w[1:len(history[: self.memory])] @ np.asarray(history[1: self.memory], dtype=float)))
         return (before - rest) / (self.Ts**self.lam * self._w[0])
 

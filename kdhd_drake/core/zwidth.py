@@ -42,18 +42,13 @@ def delayed_damping_needed(C, omega, Ts: float, delay_cycles: int = 0) -> np.nda
 def passive_interval(C_fixed, C_per_unit, omega, Ts: float, delay_cycles: int, b: float) -> tuple[float, float]:
     """(lo, hi): the values x of one gain for which C = C_fixed + x C_per_unit is passive with the
     physical damping ``b`` (b(w) < b at every w of the grid), or (nan, nan) if none is."""
-    b0 = delayed_damping_needed(C_fixed, omega, Ts, delay_cycles)
+    slack = b - delayed_damping_needed(C_fixed, omega, Ts, delay_cycles)
     g = delayed_damping_needed(C_per_unit, omega, Ts, delay_cycles)
-    lo, hi = -math.inf, math.inf
-    for b0_i, g_i in zip(b0, g):
-        slack = b - b0_i
-        if abs(g_i) < 1e-300:
-            if slack <= 0:
-                return math.nan, math.nan
-        elif g_i > 0:
-            hi = min(hi, slack / g_i)
-        else:
-            lo = max(lo, slack / g_i)
+    flat, up, down = np.abs(g) < 1e-300, g >= 1e-300, g <= -1e-300
+    if np.any(slack[flat] <= 0):  # (where the gain does not act, the rest must already be passive)
+        return math.nan, math.nan
+    hi = float(np.min(slack[up] / g[up])) if up.any() else math.inf
+    lo = float(np.max(slack[down] / g[down])) if down.any() else -math.inf
     return (lo, hi) if lo < hi else (math.nan, math.nan)
 
 

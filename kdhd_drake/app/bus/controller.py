@@ -308,12 +308,10 @@ def compiled_path(r) -> bool:
 def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
     """(answerer, logs (diagnostics, tau, q, answered)) of the compiled path for the
     resolved scenario ``r`` and its message set: the program's and the replay's."""
-    from ...core.compiled import native_module
+    from ...core.compiled import CompiledLaw, native_module
+    from .messages import compiled_layout
 
     native = native_module()
-
-    from ...core.compiled import CompiledLaw
-    from .messages import compiled_layout
 
     kin = r.law.kinematics
     nq, Ts, n = kin.num_q, r.Ts, r.n_samples

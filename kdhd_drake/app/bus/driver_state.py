@@ -9,9 +9,6 @@ from __future__ import annotations
 import collections
 
 SUCCESS_WINDOW = 100  # cycles: libfranka's control_command_success_rate is over the last 100
-# FCI: "After 20 consecutively dropped packets, the robot will stop with the
-# communication_constraints_violation error" (libfranka's docs/network_requirements.rst).
-FCI_MAX_CONSECUTIVE_LOST = 20
 
 
 class DriverState:
