@@ -42,10 +42,9 @@ def main(argv=None):
         w = frequency_grid(Ts)
         for alpha in ORDERS:
             f = make_filter("gl", alpha, Ts, 1, n=10)
-            H = np.asarray(f.frequency_response(w)).reshape(len(w), -1)[:, 0]
             for d in DELAYS:
                 for law in LAWS:
-                    axis = SampledAxis(law, Ts, H, f.dc_gain(), w)
+                    axis = SampledAxis.of_filter(law, f, w)
                     K0, D0, _ = table2_point(law, alpha, Ts)
                     (_, lo, hi), = z_width(axis, [K0], args.b, d, HD=rule_half_damping(law, K0, alpha))
                     passive = bool(np.isfinite(lo) and lo <= D0 <= hi)

@@ -24,9 +24,8 @@ LAWS = ("KD", "KDHD", "KDHDc")
 def scenario_axis(r, law: str, axis: int, omega) -> tuple[SampledAxis, float, float, float]:
     """(the law's sampled axis, K, D, HD) of the resolved scenario ``r`` along its task coordinate
     ``axis`` (the diagonal of its W-frame gains there)."""
-    g, f = r.gains, r.law.filter
-    H = np.asarray(f.frequency_response(omega)).reshape(len(omega), -1)[:, 0]
-    return (SampledAxis(law, r.Ts, H, f.dc_gain(), omega), float(g.K[axis, axis]), float(g.D[axis, axis]),
+    g = r.gains
+    return (SampledAxis.of_filter(law, r.law.filter, omega), float(g.K[axis, axis]), float(g.D[axis, axis]),
             float(g.HD[axis, axis]) if law != "KD" else 0.0)
 
 
@@ -126,9 +125,8 @@ def zwidth_chart(path, b: float, Ts: float, orders=(0.3, 0.5, 0.7, 1.0, 1.5), de
     rows = []
     for j, alpha in enumerate(orders):
         f = make_filter(kind, alpha, Ts, 1, n=n)
-        H = np.asarray(f.frequency_response(omega)).reshape(len(omega), -1)[:, 0]
         for law in LAWS:
-            axis = SampledAxis(law, Ts, H, f.dc_gain(), omega)
+            axis = SampledAxis.of_filter(law, f, omega)
             K0, D0, _ = table2_point(law, alpha, Ts)
             for i, d in enumerate(delays):  # (HD by the rule at each K, D free)
                 region = np.array([z_width(axis, [K], b, d, HD=rule_half_damping(law, K, alpha))[0] for K in Ks])

@@ -64,6 +64,13 @@ class SampledAxis:
     dc_gain: float
     omega: np.ndarray
 
+    @classmethod
+    def of_filter(cls, law: str, frac_filter, omega) -> SampledAxis:
+        """The axis of ``law`` with the fractional filter ``frac_filter`` (a one-axis
+        :class:`~kdhd_drake.core.discretizations.FractionalFilter`) at the frequencies ``omega``."""
+        H = np.asarray(frac_filter.frequency_response(omega)).reshape(len(omega), -1)[:, 0]
+        return cls(law, frac_filter.Ts, H, frac_filter.dc_gain(), np.asarray(omega, dtype=float))
+
     def parts(self, K: float, D: float, HD: float, free: str):
         """(C with the ``free`` gain at 0, C per unit of it) at :attr:`omega`  # eqs. 6, 10, 24 sampled"""
         dz = (1.0 - np.exp(-1j * self.omega * self.Ts)) / self.Ts  # the backward difference's response

@@ -18,7 +18,7 @@ TS, B = 0.005, 50.0
 def _axis(law, alpha=0.5, Ts=TS, kind="gl", n=10):
     w = frequency_grid(Ts)
     f = make_filter(kind, alpha, Ts, 1, n=n)
-    return SampledAxis(law, Ts, np.asarray(f.frequency_response(w)).reshape(len(w), -1)[:, 0], f.dc_gain(), w), f
+    return SampledAxis.of_filter(law, f, w), f
 
 
 def _k_limit(axis, b, d, D=0.0, HD=0.0):
@@ -106,7 +106,7 @@ def test_at_alpha_one_half_the_boundary_is_the_time_domain_sweeps(law, d):
     for D in (hi, lo):
         swept = _swept_damping_needed(law, K, D, HD, 0.5, d, omegas)
         f = make_filter("gl", 0.5, TS, 1, n=10)
-        at = SampledAxis(law, TS, np.asarray(f.frequency_response(omegas)).reshape(len(omegas), -1)[:, 0], f.dc_gain(), omegas)
+        at = SampledAxis.of_filter(law, f, omegas)
         base, per_unit = at.parts(K, D, HD, "D")
         analytic = delayed_damping_needed(base + D * per_unit, omegas, TS, d)
         np.testing.assert_allclose(swept, analytic, rtol=1e-6, atol=1e-6 * B)
