@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
-from ..core.impedance import make_gains
+from ..core.impedance import ImpedanceGains, make_gains
 from ..core.zwidth import SampledAxis, frequency_grid, z_width
 from ..scenario.resolve import resolve
 from ..scenario.schema import with_changes
@@ -170,11 +170,11 @@ def simulated_energy(law: str, K: float, D: float, HD: float, alpha: float, Ts: 
     from ..systems.sampled_axis import SampledAxisLaw
 
     f = make_filter(kind, alpha, Ts, 1, n=n)
-    K_eff = K - (f.dc_gain() * HD if law == "KDHDc" else 0.0)
+    gains = ImpedanceGains(law, np.array([[K]]), np.array([[D]]), np.array([[HD]]), alpha, n, Ts, dc_gain=f.dc_gain())
     builder = DiagramBuilder()
     plant = builder.AddSystem(LinearSystem(np.array([[0.0, 1.0], [0.0, -b / m]]), np.array([[0.0], [1.0 / m]]), np.eye(2),
                                            np.zeros((2, 1))))
-    ctrl = builder.AddSystem(SampledAxisLaw(K_eff, D, HD if law != "KD" else 0.0, f, Ts, delay))
+    ctrl = builder.AddSystem(SampledAxisLaw(gains, f, delay))
     push = builder.AddSystem(Sine(np.array([force_N]), np.array([omega]), np.array([math.pi / 2])))  # (a cosine: no drift from rest)
     add = builder.AddSystem(Adder(2, 1))
     pos = builder.AddSystem(MatrixGain(np.array([[1.0, 0.0]])))
