@@ -60,6 +60,13 @@ class PandaDriver(BusDriver):
         "in a row without a new valid command, counted from the first: the FCI's rule (\"After 20 consecutively dropped "
         "packets, the robot will stop\", libfranka's docs/network_requirements.rst). control_command_success_rate, the "
         "rate over the last 100 cycles, is reported, as the FCI does, not a rule (min_command_success_rate: 0)."))
+    fci_rules: bool = documented(True, doc=(
+        "The FCI's reflexes (kdhd_drake.core.fci, read from libfranka's and franka-sim's sources): a command beyond a "
+        "joint's torque limit is tau_J_range_violation, one that changes faster than 1000 N m/s from the one before "
+        "(over the robot's cycle, the controller's Ts here) controller_torque_discontinuity, a measured joint velocity "
+        "0.1 rad/s beyond its limit joint_velocity_violation: each a reflex, the command not applied. false: a command "
+        "beyond the limits is saturated there, as the iiwa driver does. A controller keeps its rate inside with "
+        "actuators.slew_rate_limit (libfranka's limitRate on the real arm: `kdhd-drake franka`)."))
 
 
 DRIVERS = {"iiwa": IiwaDriver, "panda": PandaDriver}  # by the command line's --messages

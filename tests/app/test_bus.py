@@ -719,13 +719,14 @@ def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_
 
 
 def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_path):
-    """A controller written from the message definitions (DrakeLcm, lcmt_panda_*) asks 5000 N m of
-    joint 1 (the model's limit: 87 N m) for three samples: the robot applies 87 N m, counts the
-    three commands as saturated, and its status reports the 87 N m it applied, not 5000."""
+    """Without the FCI's rules (driver fci_rules: false), a controller written from the message
+    definitions (DrakeLcm, lcmt_panda_*) asks 5000 N m of joint 1 (the model's limit: 87 N m) for
+    three samples: the robot applies 87 N m, counts the three commands as saturated, and its status
+    reports the 87 N m it applied, not 5000."""
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.1\n")
+    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.1\ndriver: !PandaDriver {fci_rules: false}\n")
     url, statuses = _url(), []
 
     def on_status(lcm, d):
@@ -772,6 +773,57 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     later = [m for m in statuses if m.robot_utime >= 20000]
     assert later and all(m.robot_mode == 2 and m.control_command_success_rate == 1.0 for m in later)
     assert all(m.control_mode == lcmt_panda_status.CONTROL_MODE_TORQUE for m in statuses)
+
+
+@pytest.mark.parametrize("rule", ["tau_J_range_violation", "controller_torque_discontinuity", "joint_velocity_violation"])
+def test_the_fci_rules_are_reflexes_and_the_command_that_breaks_one_is_not_applied(tmp_path, rule):
+    """The Panda driver's FCI rules (core.fci, as franka-sim 1.1.7 checks them), from a controller
+    written from the message definitions, lock-step (the robot's cycle: Ts = 5 ms): 13 N m on joint
+    5 (limit 12 N m) is tau_J_range_violation; a step of 6 N m on joint 1 in one 5 ms cycle (1200 N
+    m/s) is controller_torque_discontinuity, while 4.9 N m a cycle (980 N m/s) ramped to 20 N m is
+    not; 12 N m ramped in and held on joint 7 (its inertia about 0.01 kg m^2 with the tool, a velocity limit of
+    2.61 rad/s) spins it past its limit + 0.1 rad/s: joint_velocity_violation. Each: one reflex of
+    that name, the command refused, the robot safe (the status's mode kReflex) until the end."""
+    from drake import lcmt_panda_status
+
+    s = tmp_path / "arm.yaml"
+    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.2\n")
+    url, statuses = _url(), []
+
+    def torque(k):
+        tau = [0.0] * 7
+        if rule == "tau_J_range_violation" and k >= 5:
+            tau[4] = 13.0
+        elif rule == "controller_torque_discontinuity" and k >= 2:
+            tau[0] = min(4.9 * (k - 1), 20.0) if k < 10 else 26.0  # (ramped at 980 N m/s, then a step of 6 N m)
+        elif rule == "joint_velocity_violation" and k >= 2:
+            tau[6] = min(4.0 * (k - 1), 12.0)  # (ramped at 800 N m/s)
+        return tau
+
+    def on_status(lcm, d):
+        m = lcmt_panda_status.decode(d)
+        statuses.append(m)
+        lcm.Publish("PANDA_COMMAND", _panda_command(m.robot_utime, torque(m.robot_utime // 5000)))
+
+    with _peer(url, PANDA_STATUS=on_status):
+        robot = _start(["robot", str(s), "--lockstep", "--lcm", url, "--out", str(tmp_path / "robot"), "--lockstep-wait", "0.5"],
+                       tmp_path / "r.log")
+        assert robot.wait(timeout=180) == 0, (tmp_path / "r.log").read_text()
+    log = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
+    assert [x["name"] for x in log["reflexes"]] == [rule], log["events"]
+    t_reflex = log["reflexes"][0]["t_s"]
+    if rule == "tau_J_range_violation":
+        assert t_reflex == pytest.approx(0.025)
+        assert log["rejected"][rule] == 1 and not log["saturated"]
+    elif rule == "controller_torque_discontinuity":
+        assert t_reflex == pytest.approx(0.050)  # (the ramp's 980 N m/s passed; the step did not)
+    else:  # (from rest, the torque starts at 10 ms: some cycles later, at a velocity past 2.61 + 0.1 rad/s)
+        assert t_reflex >= 0.015
+        said = next(e["what"] for e in log["events"] if e["what"].startswith("reflex: joint_velocity_violation"))
+        assert float(said.split("dq joint 7 = ")[1].split(" ")[0]) > 2.71
+    after = [m for m in statuses if m.robot_utime > t_reflex * 1e6 + 5000]
+    assert after and all(m.robot_mode == 4 for m in after)
+    assert all(m.joint_torque_desired[4] <= 12.0 for m in statuses)  # (13 N m never applied)
 
 
 def test_the_panda_keeps_a_command_until_it_expires_and_20_lost_cycles_in_a_row_are_a_reflex(tmp_path):
@@ -833,8 +885,8 @@ def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(t
     log written."""
     from drake import lcmt_panda_status
 
-    s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.6\n")
+    s = tmp_path / "arm.yaml"  # (without the FCI's rules: the step and the speed would be their reflexes first)
+    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.6\ndriver: !PandaDriver {fci_rules: false}\n")
     url, statuses = _url(), []
 
     def on_status(lcm, d):

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ...core.fci import joint_velocity_violation, torque_command_violation
 from ...systems.gravity import with_gravity
 from .driver_state import DriverState
 from .messages import bus_setup
@@ -125,6 +126,10 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
         i = bisect.bisect_right(sent_wall, (cmd.utime, float("inf"))) - 1
         return sent_wall[i][1] if i >= 0 else None
     applied = {}  # lock-step: utime -> the bytes applied for it (a repeated status's second answer is the same)
+    fci_rules = getattr(driver, "fci_rules", False)
+    fci_last = [None]  # (t, torque) of the last command taken: the FCI's rate is from it (None: a motion's first)
+    actuated_v = [j.velocity_start() for j in actuated]  # (where each actuated joint's velocity is in v)
+    velocity_limits = plant.GetVelocityUpperLimits()[actuated_v]
 
     def driver_now_us():
         """The driver's clock: lock-step the robot's; in real time the wall's."""
@@ -155,6 +160,16 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
                     make_safe(t, "an expired command: the held one dropped with it (as the Franka driver), "
                                         f"gravity and joint damping {safe_damping:g} until a new one")
                 continue
+            if fci_rules:  # the FCI's: beyond a joint's torque range, or faster than 1000 N m/s, a reflex
+                torque = np.asarray(cmd.joint_torque, dtype=float)
+                last = fci_last[0]
+                violation = torque_command_violation(torque, None if last is None else last[1], effort_limits,
+                                                     cycles=1, dt=Ts if last is None else max(t - last[0], Ts))
+                if violation:
+                    log.reject(violation.split(":")[0], t)
+                    reflex_now(t, violation)
+                    continue
+                fci_last[0] = (t, torque)
             over = np.flatnonzero(np.abs(np.asarray(cmd.joint_torque)) > effort_limits)
             if over.size:  # applied, saturated at the model's limits (the status says what was applied)
                 log.saturated += 1
@@ -212,6 +227,7 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
 
     def reflex_now(t, why):
         state.enter_reflex()
+        log.reflexes.append((t, why.split(":")[0].split(" (")[0]))
         make_safe(t, f"reflex: {why}; zero effort and joint damping {safe_damping:g}, "
                             "commands refused until an error recovery")
 
@@ -230,7 +246,12 @@ def run_robot(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = False, 
     before = min(1e-6 * Ts, 0.5 * (r.plant_step or Ts))
     for k in range(n):
         t = t_now[0] = k * Ts
+        if fci_rules and state.started and not state.in_reflex:  # the FCI's safety controller on the measured velocity
+            fast = joint_velocity_violation(plant.GetVelocities(plant_ctx)[actuated_v], velocity_limits)
+            if fast:
+                reflex_now(k * Ts, fast)
         if state.recover():  # the error recovery: the check on again, commands accepted, the window afresh
+            fci_last[0] = None  # (a new motion: its first command has no rate)
             if side.observer is not None:
                 side.observer.muted = False
             log.events.append((t, "error recovery: commands accepted again"))

@@ -90,6 +90,7 @@ class BusLog:
     repeats: int = 0  # lock-step: the controller's second answer to a status repeated while waiting (the same bytes)
     unchecked: int = 0  # the robot: commands that arrived after its last check (the run had ended), neither applied nor counted
     samples: int = 0
+    reflexes: list = field(default_factory=list)  # the robot: (t, name) of every reflex it entered
     wall_s: float = 0.0
     sim_s: float = 0.0
 
@@ -102,7 +103,7 @@ class BusLog:
         lat = np.asarray(self.latency_s, dtype=float)
         out = {"samples": self.samples, "missed_deadlines": self.missed_deadlines, "overruns": self.overruns,
                "saturated": self.saturated, "repeats": self.repeats, "unchecked_at_end": self.unchecked,
-               "rejected": self.rejected,
+               "rejected": self.rejected, "reflexes": [{"t_s": t, "name": n} for t, n in self.reflexes],
                "events": [{"t_s": t, "what": w} for t, w in self.events], "wall_s": self.wall_s, "sim_s": self.sim_s,
                "real_time_factor": self.sim_s / self.wall_s if self.wall_s > 0 else None}
         if lat.size:
