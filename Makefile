@@ -10,7 +10,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= results
 
-.PHONY: install native check-cxx reproduce test test-fast lint bench docs clean-venv
+.PHONY: install native check-cxx reproduce test test-fast lint bench docs clean-venv franka-sim
 
 # Every dependency at the tested version of constraints.txt (the README's numbers come from it);
 # pip prints each package as it goes (the whole install takes a few minutes on a fresh machine).
@@ -44,7 +44,21 @@ install: $(BIN)/.installed
 reproduce: $(BIN)/.installed
 	$(BIN)/kdhd-drake reproduce --out $(OUT)
 
-test: $(BIN)/.installed
+# franka-sim (a MuJoCo server of libfranka's protocol, the Franka tests' robot) in its own
+# environment: it pins numpy 1.26 and mujoco < 3.3. From the registries only, at the versions of
+# franka-sim-requirements.txt; its physics model is made from ours when a test starts it.
+SIMVENV := .venv-franka-sim
+$(SIMVENV)/.installed: franka-sim-requirements.txt
+	@test -n "$(PYTHON)" || { .ci/find-python >/dev/null; exit 1; }
+	$(PYTHON) -m venv $(SIMVENV)
+	@echo "installing franka-sim and its pins into $(SIMVENV) ..."
+	$(SIMVENV)/bin/python -m pip install --quiet --no-deps -r franka-sim-requirements.txt
+	touch $@
+
+franka-sim: $(SIMVENV)/.installed
+	@echo "franka-sim: $(SIMVENV) (kdhd-drake franka-sim SCENARIO serves a scenario's arm on 127.0.0.1)"
+
+test: $(BIN)/.installed $(SIMVENV)/.installed
 	$(BIN)/ruff check kdhd_drake tests examples benchmarks
 	$(BIN)/python -m pytest
 	$(MAKE) docs
@@ -64,4 +78,4 @@ bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/run_benchmarks.py
 
 clean-venv:
-	rm -rf $(VENV)
+	rm -rf $(VENV) $(SIMVENV)

@@ -170,6 +170,23 @@ def build_parser() -> argparse.ArgumentParser:
     rc.add_argument("--lcm", default=None, metavar="URL", help="LCM URL (default: UDP multicast with ttl=0)")
     rc.add_argument("--channel-prefix", default=None, help="as the robot's (default: the scenario's driver)")
     rc.add_argument("--messages", choices=("iiwa", "panda"), default=None, help="as the robot's (default: the scenario's driver)")
+    fr = sub.add_parser("franka", help="the scenario's controller on a Franka in libfranka's torque loop (pylibfranka)")
+    fr.add_argument("scenario", help="the scenario YAML file (a Franka arm, controller.Ts 0.001; its driver: !LibfrankaDriver)")
+    fr.add_argument("--robot-ip", default=None, help="the robot's address (default: the driver's; franka-sim: 127.0.0.1)")
+    fr.add_argument("--realtime", choices=("enforce", "ignore"), default=None, help="libfranka's RealtimeConfig (default: the driver's)")
+    fr.add_argument("--no-limit-rate", dest="limit_rate", action="store_false", default=None,
+                    help="send each command as computed (without libfranka's limitRate: a step trips controller_torque_discontinuity)")
+    fr.add_argument("--automatic-error-recovery", action="store_true", default=None,
+                    help="after a reflex, recover and start a new motion from where the arm is (without it the program stops, exit 4)")
+    fr.add_argument("--duration", type=float, default=None, help="the run's length [s] (default: the scenario's)")
+    fr.add_argument("--out", default=None, help="write signals.csv and franka_log.json here")
+    fy = sub.add_parser("franka-replay", help="a kdhd-drake franka session (its --out folder) fed to the compiled law offline: "
+                                              "the commands it gives against those the session sent")
+    fy.add_argument("session", help="the folder kdhd-drake franka --out wrote")
+    fs = sub.add_parser("franka-sim", help="franka-sim (libfranka's protocol, MuJoCo) serving the scenario's arm on 127.0.0.1, "
+                                           "the FCI's rules on, until Ctrl-C")
+    fs.add_argument("scenario", help="the scenario YAML file (its robot's model and reflected inertia make the physics model)")
+    fs.add_argument("--venv", default=None, help="franka-sim's environment (default: $KDHD_FRANKA_SIM_VENV or ./.venv-franka-sim)")
     rp = sub.add_parser("replay", help="a session recorded on the bus (--record) fed to the scenario's controller offline")
     rp.add_argument("log", help="the LCM log (kdhd-drake robot/controller --record FILE, or lcm-logger's)")
     rp.add_argument("scenario", help="the scenario YAML file the session ran")
@@ -293,6 +310,32 @@ def main(argv=None) -> int:
                       f"statuses in a reflex ({summary['recoveries_sent']} error recoveries sent)", file=sys.stderr)
                 if not args.automatic_error_recovery:
                     return 4
+        elif args.command == "franka":
+            from ..scenario.schema import load_scenario
+            from .franka import run_franka
+
+            summary = run_franka(load_scenario(args.scenario), args.out, args.robot_ip, args.realtime, args.limit_rate,
+                                 args.automatic_error_recovery, args.duration)
+            cost = summary["controller_cost_s"] or {}
+            rate = summary["control_command_success_rate"] or {"min": float("nan")}
+            print(f"franka: {summary['cycles']} cycles, success rate >= {rate['min']:.3f}, "
+                  f"{len(summary['reflexes'])} reflex(es) {[x['names'] for x in summary['reflexes']] or ''}, "
+                  f"rate limited in {summary['rate_limited_cycles']} cycles, controller {cost.get('median', 0) * 1e6:.0f} µs median"
+                  + (f"; wrote {args.out}" if args.out else ""))
+            if summary["reflexes"] and not args.automatic_error_recovery:
+                return 4
+        elif args.command == "franka-replay":
+            from .franka import replay_franka
+
+            got = replay_franka(args.session)
+            print(f"franka-replay: {got['cycles']} cycles, largest difference from the commands sent "
+                  f"{got['largest_command_difference_Nm']:.3g} N m")
+            return 0 if got["largest_command_difference_Nm"] == 0.0 else 3
+        elif args.command == "franka-sim":
+            from ..scenario.schema import load_scenario
+            from .franka_sim import serve_scenario
+
+            return serve_scenario(load_scenario(args.scenario), args.venv)
         elif args.command == "recover":
             from ..scenario.schema import load_scenario
             from .bus.controller import send_recovery

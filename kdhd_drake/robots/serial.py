@@ -264,6 +264,10 @@ class Serial:
         "Joint positions to start the inverse kinematics of the start pose from (rad or m per joint); empty: 0.3 each, or, "
         "where that ends beyond a joint's limit, the middle of each joint's range."))
     nullspace: NullSpaceConfig = documented(factory=NullSpaceConfig, doc="The null-space term of a redundant arm (a section).")
+    reflected_inertia: list[float] = documented(factory=list, unit="kg m^2 (kg for a prismatic joint)", doc=(
+        "The motors' rotor inertia reflected through their gears onto each actuated joint (Drake's JointActuator rotor "
+        "inertia, gear ratio 1; MuJoCo's armature), one value or one per joint; empty: the model's own. The compiled "
+        "law's model carries it too (Pinocchio's armature)."))
 
 
 @dataclass(eq=False)
@@ -278,9 +282,16 @@ def add_serial_plant(builder: DiagramBuilder, serial_config: Serial, plant_confi
     ``serial_config.model``; finalized. Its kinematics evaluate this plant in a context of their own."""
     plant, scene_graph, instance = add_model_plant(builder, plant_config, model_file(serial_config.model, robot_key("model")), gravity,
                                                    prefix)
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
     if friction is not None:
-        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         set_joint_damping(plant, [a.joint() for a in actuators], friction)
+    if serial_config.reflected_inertia:
+        from ..core.hardware import per_joint
+
+        for a, value in zip(actuators, per_joint(serial_config.reflected_inertia, len(actuators), robot_key("reflected_inertia"),
+                                                 "kg m^2 per joint")):
+            a.set_default_rotor_inertia(float(value))
+            a.set_default_gear_ratio(1.0)
     if not plant.HasFrameNamed(serial_config.end_effector_frame, instance):
         from pydrake.multibody.tree import FrameIndex
 

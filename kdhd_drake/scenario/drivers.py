@@ -69,4 +69,23 @@ class PandaDriver(BusDriver):
         "actuators.slew_rate_limit (libfranka's limitRate on the real arm: `kdhd-drake franka`)."))
 
 
+@with_resolved_types
+@dataclass
+class LibfrankaDriver:
+    """A Franka (Panda or FR3) through libfranka's own torque loop (``kdhd-drake franka``, with
+    pylibfranka): not a bus driver; the FCI's rules are the robot's own."""
+
+    robot_ip: str = documented("172.16.0.2", doc="The robot's address (the FCI's; franka-sim on this machine: 127.0.0.1).")
+    realtime: str = documented("enforce", doc=(
+        "libfranka's RealtimeConfig: `enforce` (refuses to run without a real-time kernel, as on the bench) or `ignore`."))
+    limit_rate: bool = documented(True, doc=(
+        "Each command's change limited to (1000 - 1e-3) N m/s x 1 ms from the robot's last command (libfranka's limitRate, "
+        "on by default in libfranka's own loop); counted in franka_log.json when it bites. false: the command as computed "
+        "(a step then trips controller_torque_discontinuity)."))
+    automatic_error_recovery: bool = documented(False, doc=(
+        "After a reflex, libfranka's automaticErrorRecovery and a new motion from where the arm is; false: stop."))
+    max_reference_speed: float = documented(0.5, unit="m/s", doc=(
+        "A reference faster than this between two samples (a step) is refused before the robot moves."))
+
+
 DRIVERS = {"iiwa": IiwaDriver, "panda": PandaDriver}  # by the command line's --messages

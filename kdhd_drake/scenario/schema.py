@@ -25,7 +25,7 @@ from ..core.fields import documented
 from ..robots.contact_geometry import EnvironmentObject, ToolConfig
 from ..robots.puu3 import Puu3, default_plant_config
 from ..robots.variants import RobotVariant
-from .drivers import IiwaDriver, PandaDriver
+from .drivers import IiwaDriver, LibfrankaDriver, PandaDriver
 
 TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
 
@@ -335,9 +335,10 @@ class Scenario:
     robot: RobotVariant = documented(factory=Puu3, doc=(
         "The robot, a variant chosen by its YAML tag: `!Puu3` (the paper's parallel robot, the default), `!Serial` (an SDF or "
         "URDF model) or `!Stewart` (the Gough–Stewart platform); only the chosen robot's keys are written."))
-    driver: Optional[Union[IiwaDriver, PandaDriver]] = documented(None, doc=(
-        "The bus driver of `kdhd-drake robot` / `controller`, a variant: `!IiwaDriver` (lcmt_iiwa_*, any robot) or "
-        "`!PandaDriver` (lcmt_panda_*, as the Franka driver); null: the Panda's for the Panda model, the iiwa's otherwise. "
+    driver: Optional[Union[IiwaDriver, PandaDriver, LibfrankaDriver]] = documented(None, doc=(
+        "The driver, a variant: `!IiwaDriver` (lcmt_iiwa_*, any robot) or `!PandaDriver` (lcmt_panda_*, as the Franka "
+        "driver) for `kdhd-drake robot` / `controller` on the bus, `!LibfrankaDriver` for `kdhd-drake franka` (a Franka "
+        "through libfranka); null: the Panda's bus driver for the Panda model, the iiwa's otherwise. "
         "The command line's --messages, --channel-prefix, --gravity-by, --command-expiry and --lockstep-wait override it."))
     gravity: bool = documented(False, doc=(
         "g = 9.81 m/s^2 along -z_W in the plant, compensated by the controller's tau_g (the paper's case studies run without it)."))

@@ -95,7 +95,8 @@ FILE_MISTAKES = [
     ("controller:\n  law: [KD]\n", "line 2, column 8: controller.law = '[KD]': expected a string"),
     ("gravity: maybe\n", "line 1, column 10: gravity = 'maybe': expected true or false"),
     ("robot: !Puu3\n  model: panda.urdf\n", "line 2, column 3: unknown key 'robot.model'; one of the keys of robot (!Puu3): leg_inertia"),
-    ("robot: !Serial\n  leg_inertia: point_mass\n", "line 2, column 3: unknown key 'robot.leg_inertia'; one of the keys of robot (!Serial)"),
+    ("robot: !Serial\n  leg_inertia: point_mass\n",
+     "line 2, column 3: unknown key 'robot.leg_inertia'; did you mean robot.reflected_inertia? one of the keys of robot (!Serial)"),
     ("robot: !Scara {}\n", "line 1, column 8: robot: unknown variant !Scara; expected one of !Puu3, !Serial, !Stewart"),
 ]
 

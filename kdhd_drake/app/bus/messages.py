@@ -274,6 +274,10 @@ def scenario_driver(r):
     from ...scenario.drivers import IiwaDriver, PandaDriver
 
     if r.scenario.driver is not None:
+        if type(r.scenario.driver).__name__ not in MESSAGES:
+            raise ConfigError("driver", f"!{type(r.scenario.driver).__name__}", (
+                "a bus driver (!PandaDriver or !IiwaDriver) for kdhd-drake robot / controller; a !LibfrankaDriver runs "
+                "with kdhd-drake franka"))
         return r.scenario.driver
     return PandaDriver() if getattr(r.scenario.robot, "model", None) == URDF_NAME else IiwaDriver()
 
