@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
-from ..core.linear_analysis import closed_loop, controller_state_space, fit_sinusoid, ideal_impedance, mode_table
+from ..core.linear_analysis import closed_loop, controller_state_space, delay_margin, fit_sinusoid, ideal_impedance, mode_table
 from ..scenario.resolve import resolve
 from ..scenario.schema import with_changes
 from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
@@ -80,11 +80,36 @@ def linear_loop(scenario, M_x=None):
     return sampled_loop(r, M_x, r.gains), M_x
 
 
-def sampled_loop(r, M_x, gains):
+def scenario_delay(r) -> float:
+    """The resolved scenario ``r``'s delay [s] between a sample and its effort: the controller's
+    ``actuation_delay_samples`` Ts + ``computation_delay``."""
+    c = r.scenario.controller
+    return c.actuation_delay_samples * r.Ts + c.computation_delay
+
+
+def analysis_plant_step(r) -> float:
+    """The plant step of ``r``'s linear analysis: its own where the robot's analysis steps it, else 0 (continuous)."""
+    return r.plant_step if r.robot.stepped_plant_in_analysis else 0.0
+
+
+def sampled_loop(r, M_x, gains, delay: float | None = None):
     """The resolved scenario ``r``'s sampled loop of inertia ``M_x`` under ``gains`` (its own, or a
-    scheduled set), its plant stepped as the robot's analysis says."""
+    scheduled set), its plant stepped as the robot's analysis says, with the scenario's own delay
+    (:func:`scenario_delay`) or ``delay`` [s]."""
     controller = controller_state_space(gains, r.law.filter, r.robot.kinematics.task.num_e)
-    return closed_loop(M_x, controller, r.Ts, r.plant_step if r.robot.stepped_plant_in_analysis else 0.0)
+    return closed_loop(M_x, controller, r.Ts, analysis_plant_step(r), scenario_delay(r) if delay is None else delay)
+
+
+def format_margin_ms(margin_s: float) -> str:
+    """A delay margin for a table: ms, or "> 50 Ts" for one found at no delay searched."""
+    return "none found up to 50 Ts" if math.isinf(margin_s) else f"{margin_s * 1e3:.3g}"
+
+
+def scenario_delay_margin(r, M_x, gains=None) -> float:
+    """The largest delay [s] the resolved scenario ``r``'s sampled loop at inertia ``M_x`` stays
+    stable under (:func:`~kdhd_drake.core.linear_analysis.delay_margin`; ``inf``: up to 50 Ts)."""
+    controller = controller_state_space(r.gains if gains is None else gains, r.law.filter, r.robot.kinematics.task.num_e)
+    return delay_margin(M_x, controller, r.Ts, analysis_plant_step(r))
 
 
 def unstable_modes(r, M_x=None) -> list[str]:
@@ -223,9 +248,9 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     # To 0.8 Nyquist: at Nyquist the held double integrator has a transmission zero (Z infinite).
     w = np.logspace(-1, math.log10(0.8 * math.pi / Ts), 300)
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    results, mode_rows, z_rows, curve_rows = {}, [], [], []
+    results, mode_rows, z_rows, curve_rows, margins = {}, [], [], [], {}
     colors = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
-    md = ["| law | stable | largest abs(z) | mode: frequency [Hz], damping ratio |", "|---|---|---|---|"]
+    md = ["| law | stable | largest abs(z) | delay margin [ms] | mode: frequency [Hz], damping ratio |", "|---|---|---|---|---|"]
     for law in laws:
         r = resolve(with_changes(scenario, {"controller.law": law}))
         linear = linear_loop(r)
@@ -248,7 +273,9 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
             mode_rows.append([law, loop.stable, abs_z, f_hz, zeta])
         shown = [f"{f:.2f} Hz, ζ {z:.2f}" for _, f, z in modes if f > 0.01]
         cut = len(shown) > 8  # (whole entries only: the slowest eight, and where the rest are)
-        md.append(f"| {law} | {'yes' if loop.stable else 'no'} | {max(abs(loop.eigenvalues())):.4f} | "
+        margin = scenario_delay_margin(r, M_x)
+        margins[law] = margin
+        md.append(f"| {law} | {'yes' if loop.stable else 'no'} | {max(abs(loop.eigenvalues())):.4f} | {format_margin_ms(margin)} | "
                   + "; ".join(shown[:8]) + (f"; and {len(shown) - 8} more in modes.csv" if cut else "") + " |")
         measured = {}
         if measure:
@@ -262,7 +289,7 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
                 axes[0].loglog([2 * math.pi * f], [abs(cm)], "o", color=colors.get(law), ms=6, mfc="none")
                 axes[1].semilogx([2 * math.pi * f], [math.degrees(np.angle(cm))], "o", color=colors.get(law), ms=6,
                                  mfc="none")
-        results[law] = {"loop": loop, "M_x": M_x, "measured": measured}
+        results[law] = {"loop": loop, "M_x": M_x, "measured": measured, "delay_margin_s": margin}
     axes[0].set_ylabel(f"|Z - M s²| [N/m] ({name})")
     axes[0].set_ylim(3e2, 3e6)
     axes[1].set_ylabel("phase [deg]")
@@ -277,6 +304,10 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     write_csv(out / "modes.csv", ["law", "stable", "abs_z", "frequency_hz", "damping_ratio"], mode_rows)
     write_csv(out / "impedance.csv", ["law", "omega_rad_s", "Z_abs_N_per_m", "Z_phase_deg", "Z_minus_Ms2_abs",
                                       "Z_minus_Ms2_phase_deg", "ideal_abs", "ideal_phase_deg"], curve_rows)
+    md += ["", f"Delay margin: the largest delay between a sample and its effort (computation and communication, in all; "
+               f"the scenario's own is {scenario_delay(r0) * 1e3:g} ms) under which the sampled loop stays stable, "
+               f"searched on a grid of {'the plant step' if analysis_plant_step(r0) > 0 else 'Ts/10, then bisected'}."]
+    write_csv(out / "delay_margin.csv", ["law", "delay_margin_ms"], [[law, m * 1e3] for law, m in margins.items()])
     atomic_write_text(out / "modes.md", "\n".join(md) + "\n")
     if z_rows:
         write_csv(out / "impedance_measured.csv", ["law", "frequency_hz", "measured_abs_N_per_m", "measured_phase_deg",

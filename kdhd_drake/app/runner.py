@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from ..core.metrics import integral_absolute_error, max_abs, settling_time, tabl
 from ..scenario.resolve import refined
 from ..scenario.run import simulate
 from ..scenario.schema import dump_scenario, load_scenario
-from .frequency import linear_loop
+from .frequency import linear_loop, scenario_delay_margin
 from .outputs import atomic_write_text, check_writable_dir, ensure_writable_dir, write_csv, write_json
 
 
@@ -130,6 +131,8 @@ def run_metrics(sig) -> dict:
         slowest = min((m for m in mode_table(loop[0]) if m[1] > 0.01), key=lambda m: m[1], default=None)
         if slowest is not None:  # (its frequency [Hz] and damping ratio)
             out["closed_loop_slowest_mode_hz"], out["closed_loop_slowest_mode_damping_ratio"] = slowest[1], slowest[2]
+        margin = scenario_delay_margin(sig.resolved, loop[1])  # (the largest delay it stays stable under; null: none found)
+        out["closed_loop_delay_margin_ms"] = None if math.isinf(margin) else margin * 1e3
     ti = sig.resolved.tuning_inertia
     if ti is not None:  # controller.auto_mass: the masses used, and what their diagonal left out
         out["tuning_inertia"] = {"masses": ti.masses.tolist(), "off_diagonal": ti.off_diagonal}

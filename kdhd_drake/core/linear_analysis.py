@@ -123,36 +123,108 @@ def held_force_gains(Ts: float, plant_step: float = 0.0) -> tuple[float, float]:
     one sample: a continuous plant (``plant_step`` 0) Ts^2/2 and Ts (the exact zero-order hold); a
     discrete one, N = Ts/h steps of Drake's semi-implicit Euler (v += h a, then q += h v),
     h^2 N (N + 1)/2 and N h."""
+    return split_held_force_gains(Ts, plant_step, 0.0)[1]
+
+
+def split_held_force_gains(Ts: float, plant_step: float = 0.0, switch: float = 0.0):
+    """((a_old, b_old), (a_new, b_new)): :func:`held_force_gains` of a sample whose force switches
+    at ``switch`` in [0, Ts) from the one before (on [0, switch)) to the new one (on [switch, Ts)),
+    as a computation delay makes it. Continuous: the old force adds Ts s - s^2/2 to x and s to v,
+    the new (Ts - s)^2/2 and Ts - s. Discrete: the plant's steps j = 0 .. N-1 (step j adds
+    h^2 (N - j) to a and h to b) that start before ``switch`` (rounded up to a step, as a discrete
+    plant samples its actuation at its steps) take the old force."""
+    s = float(switch)
     if plant_step <= 0:
-        return Ts * Ts / 2, Ts
-    N = int(round(Ts / plant_step))
-    return plant_step**2 * N * (N + 1) / 2, N * plant_step
+        return (Ts * s - s * s / 2, s), ((Ts - s) ** 2 / 2, Ts - s)
+    h, N = plant_step, int(round(Ts / plant_step))
+    p = min(N, int(math.ceil(s / h - 1e-9)))  # the steps that start before the switch
+    old = (h * h * sum(N - j for j in range(p)), p * h)
+    new = (h * h * sum(N - j for j in range(p, N)), (N - p) * h)
+    return old, new
 
 
-def closed_loop(M_x, controller, Ts: float, plant_step: float = 0.0) -> ClosedLoop:
+def closed_loop(M_x, controller, Ts: float, plant_step: float = 0.0, delay: float = 0.0) -> ClosedLoop:
     """The sampled closed loop of a robot of inertia ``M_x`` (dim x dim) under ``controller`` =
     (Ac, Bc, Cc, Dc) from e to f, e = -x, with an external force F held over each sample; the plant
-    continuous (``plant_step`` 0) or stepped at ``plant_step`` (:func:`held_force_gains`)."""
+    continuous (``plant_step`` 0) or stepped at ``plant_step`` (:func:`held_force_gains`).
+
+    ``delay`` [s] (computation and communication, as ``actuation_delay_samples`` Ts +
+    ``computation_delay``): the force computed at t_k acts from t_k + delay, so that with delay =
+    m Ts + s (0 <= s < Ts) sample k's interval holds f_(k-m-1) until t_k + s and f_(k-m) after
+    (:func:`split_held_force_gains`). State: x, v, the controller's, then the forces not yet
+    applied, f_(k-1) .. f_(k-L), L = m (+1 if s > 0)."""
     Ac, Bc, Cc, Dc = controller
     dim = M_x.shape[0]
     Mi = np.linalg.inv(M_x)
     nc = Ac.shape[0]
     I = np.eye(dim)
+    if not (math.isfinite(delay) and delay >= 0):
+        raise ValueError(f"delay {delay!r}: a delay >= 0 [s]")
+    m = int(math.floor(delay / Ts + 1e-9))
+    s = max(0.0, delay - m * Ts)
+    if s < 1e-12 * Ts:
+        s = 0.0
+    L = m + (1 if s > 0 else 0)
+    n = 2 * dim + nc + L * dim
+    X, V, Z = slice(0, dim), slice(dim, 2 * dim), slice(2 * dim, 2 * dim + nc)
+
+    def held(j):  # f_(k-j) as a row block of the state (j = 0: computed now, f = Cc z - Dc x)
+        row = np.zeros((dim, n))
+        if j == 0:
+            row[:, X], row[:, Z] = -Dc, Cc
+        else:
+            row[:, 2 * dim + nc + (j - 1) * dim:2 * dim + nc + j * dim] = I
+        return row
+
+    (ao, bo), (an, bn) = split_held_force_gains(Ts, plant_step, s)
+    force_x = an * Mi @ held(m) + (ao * Mi @ held(m + 1) if s > 0 else 0.0)
+    force_v = bn * Mi @ held(m) + (bo * Mi @ held(m + 1) if s > 0 else 0.0)
+    A = np.zeros((n, n))
+    A[X, X], A[X, V] = I, Ts * I
+    A[V, V] = I
+    A[X] += force_x
+    A[V] += force_v
+    A[Z, X], A[Z, Z] = -Bc, Ac
+    for j in range(1, L + 1):  # f_(k-j) <- f_(k-j+1)
+        A[2 * dim + nc + (j - 1) * dim:2 * dim + nc + j * dim] = held(j - 1)
     ga, gb = held_force_gains(Ts, plant_step)
-    a, b = ga * Mi, gb * Mi
-    A = np.zeros((2 * dim + nc, 2 * dim + nc))
-    # f = Cc z + Dc e = Cc z - Dc x
-    A[:dim, :dim] = I - a @ Dc
-    A[:dim, dim:2 * dim] = Ts * I
-    A[:dim, 2 * dim:] = a @ Cc
-    A[dim:2 * dim, :dim] = -b @ Dc
-    A[dim:2 * dim, dim:2 * dim] = I
-    A[dim:2 * dim, 2 * dim:] = b @ Cc
-    A[2 * dim:, :dim] = -Bc
-    A[2 * dim:, 2 * dim:] = Ac
-    B = np.vstack([a, b, np.zeros((nc, dim))])
-    C = np.hstack([I, np.zeros((dim, dim + nc))])
+    B = np.vstack([ga * Mi, gb * Mi, np.zeros((n - 2 * dim, dim))])
+    C = np.hstack([I, np.zeros((dim, n - dim))])
     return ClosedLoop(A, B, C, Ts, dim)
+
+
+def delay_margin(M_x, controller, Ts: float, plant_step: float = 0.0, max_delay: float | None = None,
+                 resolution: float | None = None) -> float:
+    """The largest delay [s] (:func:`closed_loop`'s ``delay``) below which the sampled loop stays
+    stable: 0 if it is unstable without one, ``inf`` if it is stable at every whole sample up to
+    ``max_delay`` (default 50 Ts). Whole samples first, then within the first that fails: a discrete
+    plant's steps (where it samples its actuation, so that a delay between two acts as the later)
+    by bisection; a continuous plant's delay bisected to ``resolution`` (default Ts/1000). This is
+    the first loss of stability as the delay grows (assumed, within one sample, not to come back)."""
+    max_delay = 50 * Ts if max_delay is None else max_delay
+
+    def stable(tau):
+        return closed_loop(M_x, controller, Ts, plant_step, tau).stable
+
+    if not stable(0.0):
+        return 0.0
+    k = 1
+    while k * Ts <= max_delay + 1e-12 and stable(k * Ts):
+        k += 1
+    if k * Ts > max_delay + 1e-12:
+        return math.inf
+    if plant_step > 0:  # the last stable step of the plant's in [(k - 1) Ts, k Ts)
+        lo, hi = 0, int(round(Ts / plant_step))  # in steps from (k - 1) Ts; hi unstable
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if stable((k - 1) * Ts + mid * plant_step) else (lo, mid)
+        return (k - 1) * Ts + lo * plant_step
+    resolution = Ts / 1000 if resolution is None else resolution
+    lo, hi = (k - 1) * Ts, k * Ts
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
 
 
 def ideal_impedance(k, d, hd, alpha, omega) -> np.ndarray:

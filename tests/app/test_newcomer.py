@@ -257,7 +257,7 @@ def test_modes_md_has_whole_entries_and_points_to_modes_csv_for_the_rest(tmp_pat
 
     impedance(tmp_path, load_scenario(SCENARIOS / "arm_pose_step.yaml"), measure=False, laws=("KDHD",))
     row = next(ln for ln in (tmp_path / "modes.md").read_text().splitlines() if ln.startswith("| KDHD"))
-    entries = row.split("|")[4].strip().split("; ")
+    entries = row.split("|")[5].strip().split("; ")
     n_modes = sum(1 for r in csv.DictReader(open(tmp_path / "modes.csv")) if float(r["frequency_hz"]) > 0.01)
     shown = [e for e in entries if not e.startswith("and ")]
     assert all(re.fullmatch(r"\d+\.\d\d Hz, ζ -?\d+\.\d\d", e) for e in shown), entries  # (no entry cut)
