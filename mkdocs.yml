@@ -39,6 +39,7 @@ nav:
       - Sweeps and tuning: sweeps.md
       - Hardware: hardware.md
       - The LCM bus: bridge.md
+      - On a real Franka: franka.md
       - Interactive: interactive.md
   - Performance and accuracy: performance.md
   - Tests: tests.md
