@@ -100,8 +100,7 @@ def at_measured_pose(scenario, q0):
 def check_reference(r, max_speed: float) -> None:
     """A reference that moves faster than ``max_speed`` between two samples (a step) is refused."""
     n, Ts = r.n_samples, r.Ts
-    end = r.reference.end_time()
-    x = np.array([r.reference.value(min(k * Ts, end)).ravel() for k in range(n)])
+    x = r.reference_samples()[0]
     task = r.law.kinematics.task
     pos = x[:, 4:7] if task.full_pose else x[:, :3]
     speed = np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1)) / Ts if n > 1 else 0.0
@@ -182,11 +181,8 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
     check_reference(r, driver.max_reference_speed)
     law = CompiledLaw(r.law)
     nq, Ts, n = 7, r.Ts, r.n_samples
-    end = r.reference.end_time()
-    reference = np.ascontiguousarray([r.reference.value(min(k * Ts, end)).ravel() for k in range(n)])
-    velocity = r.law.derivative == "measured_velocity"
-    reference_dot = (np.ascontiguousarray([r.reference_dot.value(min(k * Ts, end)).ravel() for k in range(n)])
-                     if velocity else None)
+    reference, reference_dot = r.reference_samples()
+    velocity = reference_dot is not None
     history, history_new = np.zeros(law.state_size), np.zeros(law.state_size)
     diag = np.zeros((n, law.diagnostics_size))
     # (every buffer made before the motion: the loop allocates only the bindings' lists)
@@ -330,18 +326,16 @@ def replay_franka(session) -> dict:
         rec = {name: npz[name] for name in npz.files}  # (read once: an NpzFile reads an array again at each access)
     law = CompiledLaw(r.law)
     n, nq = len(rec["q"]), r.law.kinematics.num_q
-    end = r.reference.end_time()
-    velocity = r.law.derivative == "measured_velocity"
-    joint_velocity = velocity or r.law.kinematics.needs_joint_velocity
+    reference, reference_dot = r.reference_samples(n)
+    joint_velocity = reference_dot is not None or r.law.kinematics.needs_joint_velocity
     history, history_new = np.zeros(law.state_size), np.zeros(law.state_size)
     diag, tau, command = np.zeros(law.diagnostics_size), np.zeros(nq), np.zeros(nq)
     largest = 0.0
     for k in range(n):
         started = bool(k > 0 and rec["motion"][k] == rec["motion"][k - 1])
-        x_d = np.ascontiguousarray(r.reference.value(min(k * r.Ts, end)).ravel())
-        x_d_dot = np.ascontiguousarray(r.reference_dot.value(min(k * r.Ts, end)).ravel()) if velocity else None
-        law.step_into(history, started, np.ascontiguousarray(rec["q"][k]), x_d,
-                      np.ascontiguousarray(rec["dq"][k]) if joint_velocity else None, x_d_dot, history_new, diag, tau)
+        law.step_into(history, started, np.ascontiguousarray(rec["q"][k]), reference[k],
+                      np.ascontiguousarray(rec["dq"][k]) if joint_velocity else None,
+                      None if reference_dot is None else reference_dot[k], history_new, diag, tau)
         history, history_new = history_new, history
         if bool(rec["limit_rate"]):
             limit_rate(tau, rec["tau_J_d"][k], out=command)

@@ -129,7 +129,9 @@ class CompiledLaw:
 
     def step_into(self, state, started, q, x_d, q_dot, x_d_dot, state_out, diagnostics, tau) -> float:
         """One sample into the caller's buffers (float64, contiguous); returns the orientation
-        error's angle (0 without one). A q with no pose raises the Python law's WorkspaceError."""
+        error's angle (0 without one), or -1 where the health check in the call (``native.set_health``)
+        found a fault (``native.fault``: code, index, value). A q with no pose raises the Python
+        law's WorkspaceError."""
         if not started:
             self.start()
         angle = self.native.step(state, started, q, x_d, _NO_ARRAY if q_dot is None else q_dot,

@@ -172,6 +172,8 @@ class ImpedanceControlLaw:
         (``started`` False) the state is made from it, whatever ``state`` holds."""
         kin = self.kinematics
         q = np.asarray(q, dtype=float)
+        if not np.all(np.isfinite(q)):
+            raise WorkspaceError(f"the joint positions {q.tolist()} are not finite")
         x = kin.forward(q)
         e = kin.error(np.asarray(x_d, dtype=float), x)
         ne = kin.num_e

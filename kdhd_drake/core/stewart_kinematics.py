@@ -187,22 +187,45 @@ def gravity_effort(pose, geom: StewartGeometry = DEFAULT_GEOMETRY, eps: float = 
     return solve(jacobian(pose, geom).T, grad)
 
 
-def check_pose(pose, geom: StewartGeometry = DEFAULT_GEOMETRY) -> float:
-    """cond(J_p) of a reachable pose, or WorkspaceError naming the leg out of stroke, beyond its
-    cone, or the near-singularity."""
+def pose_fault(pose, geom: StewartGeometry = DEFAULT_GEOMETRY):
+    """(a :class:`~kdhd_drake.core.health.Fault` or None, cond(J_p)) of a pose: each leg, in order,
+    within its stroke, then within its cone; then cond(J_p) at most ``max_condition``. The
+    compiled call's twin: ``Stewart::health`` (native/src/parallel.hpp)."""
+    from .health import LEG_CONE, LEG_STROKE, NEAR_SINGULAR, Fault
+
     L = leg_vectors(pose, geom)
     q = np.linalg.norm(L, axis=1)
     for i in range(6):
         if not geom.stroke_min <= q[i] <= geom.stroke_max:
-            raise WorkspaceError(f"leg {i + 1} would be {q[i]:.4f} m long, outside its stroke "
-                                 f"[{geom.stroke_min:g}, {geom.stroke_max:g}] m")
+            return Fault(LEG_STROKE, i, float(q[i])), None
         cone = math.degrees(math.acos(max(-1.0, min(1.0, L[i, 2] / q[i]))))
         if cone > geom.cone_limit_deg:
-            raise WorkspaceError(f"leg {i + 1} would lean {cone:.1f} deg from the base normal, beyond its joint's "
-                                 f"cone of {geom.cone_limit_deg:g} deg")
+            return Fault(LEG_CONE, i, cone), None
     c = float(np.linalg.cond(jacobian(pose, geom)))
     if c > geom.max_condition:
-        raise WorkspaceError(f"the pose is near a singularity: cond(J_p) = {c:.3g} > {geom.max_condition:g}")
+        return Fault(NEAR_SINGULAR, -1, c), c
+    return None, c
+
+
+def pose_fault_words(fault, geom: StewartGeometry = DEFAULT_GEOMETRY) -> str:
+    """What :func:`pose_fault`'s ``fault`` says."""
+    from .health import LEG_CONE, LEG_STROKE
+
+    if fault.code == LEG_STROKE:
+        return (f"leg {fault.index + 1} would be {fault.value:.4f} m long, outside its stroke "
+                f"[{geom.stroke_min:g}, {geom.stroke_max:g}] m")
+    if fault.code == LEG_CONE:
+        return (f"leg {fault.index + 1} would lean {fault.value:.1f} deg from the base normal, beyond its joint's "
+                f"cone of {geom.cone_limit_deg:g} deg")
+    return f"the pose is near a singularity: cond(J_p) = {fault.value:.3g} > {geom.max_condition:g}"
+
+
+def check_pose(pose, geom: StewartGeometry = DEFAULT_GEOMETRY) -> float:
+    """cond(J_p) of a reachable pose, or WorkspaceError naming the leg out of stroke, beyond its
+    cone, or the near-singularity (:func:`pose_fault`)."""
+    fault, c = pose_fault(pose, geom)
+    if fault is not None:
+        raise WorkspaceError(pose_fault_words(fault, geom))
     return c
 
 

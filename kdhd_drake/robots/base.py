@@ -120,8 +120,16 @@ class Robot(ABC):
         """(body, p_BoBq_B): where an external wrench acts: on the end effector, or (``body``, a
         body's name where the robot allows it) at ``point_B`` in that body's frame."""
 
-    def add_health_observer(self, builder, handles: RobotHandles, health, prefix: str = ""):
-        """Add a system that stops an unhealthy run (``health``: a HealthConfig); None if none."""
+    def add_health_observer(self, builder, handles: RobotHandles, health, prefix: str = "", controller_checks: bool = False):
+        """Add a system that stops an unhealthy run (``health``: a HealthConfig); None if none. With
+        ``controller_checks`` the controller's sample makes the checks of :meth:`controller_health`
+        (a scenario's own diagram), and the observer only those it cannot (the plant's own state)."""
+        return None
+
+    def controller_health(self, health, Ts: float):
+        """The checks a controller can make in its sample on what it computes (q, the pose, J), as a
+        :class:`~kdhd_drake.core.health.HealthCheck` (every ``health.check_period`` in samples of
+        ``Ts``), or None: none."""
         return None
 
     @abstractmethod

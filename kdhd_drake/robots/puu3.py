@@ -21,7 +21,7 @@ from ..core.errors import ConfigError, WorkspaceError
 from ..core.fields import documented, with_resolved_types
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, Puu3Kinematics, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
 from ..systems.closure_observer import ClosureObserver
-from ..systems.joint_sensors import JointSensors
+from ..systems.joint_sensors import JointSensors, add_joint_sensors
 from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .puu3_model import PERPENDICULARITY_ARM, sdf_path
@@ -192,9 +192,8 @@ def add_closure_observer(builder, handles: Puu3Handles, check_period: float = 0.
 
 def add_slider_sensors(builder, handles: Puu3Handles, name: str = "sensors") -> JointSensors:
     """What a real controller sees: slider positions q [m] and velocities q_dot [m/s] (JointSensors)."""
-    sensors = builder.AddNamedSystem(name, JointSensors(handles.plant, handles.slider_joints))
-    builder.Connect(handles.plant.get_state_output_port(handles.model_instance), sensors.GetInputPort("plant_state"))
-    return sensors
+    return add_joint_sensors(builder, name, handles.plant, handles.slider_joints,
+                             handles.plant.get_state_output_port(handles.model_instance))
 
 
 @functools.lru_cache(maxsize=1)
@@ -262,7 +261,7 @@ class Puu3Robot(Robot):
             raise ConfigError("wrench.body", body, "'' or 'platform': the 3-PUU's wrench acts on its platform")
         return handles.platform, np.asarray(point_B, dtype=float) if body else np.zeros(3)
 
-    def add_health_observer(self, builder, handles, health, prefix=""):
+    def add_health_observer(self, builder, handles, health, prefix="", controller_checks=False):  # (its checks: the plant's)
         return add_closure_observer(builder, handles, health.check_period, health.max_closure_m,
                                     health.max_rotation_rad, prefix + "observer")
 

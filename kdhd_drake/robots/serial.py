@@ -29,7 +29,7 @@ from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
 from ..core.fields import documented
 from ..core.task_space import TASK_SPACES, TaskSpace
-from ..systems.joint_sensors import JointSensors
+from ..systems.joint_sensors import add_joint_sensors
 from .base import Robot, RobotHandles, add_model_plant, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
@@ -358,8 +358,7 @@ class SerialRobot(Robot):
 
     def add_sensors(self, builder, handles, prefix=""):
         joints = [handles.plant.get_joint(j.index()) for j in self._joints]
-        sensors = builder.AddNamedSystem(prefix + "joint_sensors", JointSensors(handles.plant, joints))
-        builder.Connect(handles.plant.get_state_output_port(), sensors.GetInputPort("plant_state"))
+        sensors = add_joint_sensors(builder, prefix + "joint_sensors", handles.plant, joints, handles.plant.get_state_output_port())
         return sensors.GetOutputPort("q_measured"), sensors.GetOutputPort("q_dot_measured")
 
     def start_joint_positions(self, x_start) -> np.ndarray:
@@ -429,24 +428,57 @@ class SerialRobot(Robot):
         return handles.plant.GetBodyByName(body, handles.model_instance), np.asarray(point_B, dtype=float)
 
     def health_fault(self, plant_context, health) -> Optional[str]:
-        """What is wrong at this state, or None: a joint at its position limit (within
-        ``health.joint_limit_margin_rad``), or J's smallest singular value below
-        ``health.min_singular_value`` (a singular configuration; J from the compiled model where
-        the compiled laws are built, else from the plant)."""
-        q = self._health_plant.GetPositions(plant_context)
+        """What is wrong at this state, or None (:meth:`health_check` on the plant's positions, J's
+        smallest singular value from the compiled model where the compiled laws are built)."""
+        fault = self.health_check(self._health_plant.GetPositions(plant_context), health, self._smallest_singular_value)
+        return None if fault is None else self.fault_words(fault, health)
+
+    def health_check(self, q, health, smallest_singular_value=None):
+        """A :class:`~kdhd_drake.core.health.Fault` at ``q``, or None: a joint at its position limit
+        (within ``health.joint_limit_margin_rad``; the first such joint), or J's smallest singular
+        value below ``health.min_singular_value`` (a singular configuration; by NumPy's SVD of the
+        kinematics' J, or ``smallest_singular_value(q)``). The compiled call's twin:
+        ``SerialArm::health`` (native/src/serial.cpp)."""
+        from ..core.health import JOINT_LIMIT, SINGULAR, Fault
+
         lo, hi = self.position_limits
         margin = health.joint_limit_margin_rad
         with np.errstate(invalid="ignore"):
             at_limit = (q <= lo + margin) | (q >= hi - margin)  # (False where a limit is infinite)
         if at_limit.any():
             i = int(np.flatnonzero(at_limit)[0])
-            return (f"joint {i + 1} is at its limit: q = {q[i]:.4f} in [{lo[i]:.4f}, {hi[i]:.4f}] "
-                    f"(health.joint_limit_margin_rad = {margin:g})")
-        s_min = self._smallest_singular_value(q)
+            return Fault(JOINT_LIMIT, i, float(q[i]))
+        if smallest_singular_value is None:
+            kin = self.kinematics
+            s_min = float(np.linalg.svd(kin.jacobian(q, kin.forward(q)), compute_uv=False)[-1])
+        else:
+            s_min = smallest_singular_value(q)
         if s_min < health.min_singular_value:
-            return (f"the arm is singular: the smallest singular value of J is {s_min:.3g} < "
-                    f"health.min_singular_value = {health.min_singular_value:g}")
+            return Fault(SINGULAR, -1, s_min)
         return None
+
+    def fault_words(self, fault, health) -> str:
+        """What :meth:`health_check`'s ``fault`` says."""
+        from ..core.health import JOINT_LIMIT
+
+        if fault.code == JOINT_LIMIT:
+            lo, hi = self.position_limits
+            i = fault.index
+            return (f"joint {i + 1} is at its limit: q = {fault.value:.4f} in [{lo[i]:.4f}, {hi[i]:.4f}] "
+                    f"(health.joint_limit_margin_rad = {health.joint_limit_margin_rad:g})")
+        return (f"the arm is singular: the smallest singular value of J is {fault.value:.3g} < "
+                f"health.min_singular_value = {health.min_singular_value:g}")
+
+    def controller_health(self, health, Ts):
+        """The whole check in the controller's sample (:meth:`health_check` on the q it reads; the
+        compiled call's limits: the lower limits + margin, the upper - margin, the smallest singular value)."""
+        from ..core.health import HealthCheck, samples_between_checks
+
+        lo, hi = self.position_limits
+        margin = health.joint_limit_margin_rad
+        limits = np.concatenate([lo + margin, hi - margin, [health.min_singular_value]])
+        return HealthCheck(samples_between_checks(health.check_period, Ts), limits,
+                           lambda q, x: self.health_check(q, health), lambda fault: self.fault_words(fault, health))
 
     def _smallest_singular_value(self, q) -> float:
         kin = self.kinematics
@@ -458,7 +490,9 @@ class SerialRobot(Robot):
             return self._compiled_kinematics.smallest_singular_value(np.ascontiguousarray(q, dtype=float))
         return float(np.linalg.svd(kin.jacobian(q, kin.forward(q)), compute_uv=False)[-1])
 
-    def add_health_observer(self, builder, handles, health, prefix=""):
+    def add_health_observer(self, builder, handles, health, prefix="", controller_checks=False):
+        if controller_checks:  # (everything it checks is a function of q: the controller's sample checks it)
+            return None
         import functools
 
         from ..systems.health_observer import HealthObserver

@@ -23,9 +23,18 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ..core.checks import check_positive
 from ..core.errors import ConfigError, WorkspaceError
-from ..core.stewart_kinematics import StewartDesign, StewartGeometry, StewartKinematics, check_pose, geometry_of, leg_vectors
+from ..core.stewart_kinematics import (
+    StewartDesign,
+    StewartGeometry,
+    StewartKinematics,
+    check_pose,
+    geometry_of,
+    leg_vectors,
+    pose_fault,
+    pose_fault_words,
+)
 from ..systems.health_observer import HealthObserver
-from ..systems.joint_sensors import JointSensors
+from ..systems.joint_sensors import add_joint_sensors
 from .base import GRAVITY_W, Robot, RobotHandles, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import models_dir, sdf_visual
@@ -198,8 +207,8 @@ class StewartRobot(Robot):
         return add_stewart(builder, plant_config, self.geometry, self.gravity, prefix, friction, contact)
 
     def add_sensors(self, builder, handles, prefix=""):
-        sensors = builder.AddNamedSystem(prefix + "sensors", JointSensors(handles.plant, handles.leg_joints))
-        builder.Connect(handles.plant.get_state_output_port(handles.model_instance), sensors.GetInputPort("plant_state"))
+        sensors = add_joint_sensors(builder, prefix + "sensors", handles.plant, handles.leg_joints,
+                                    handles.plant.get_state_output_port(handles.model_instance))
         return sensors.GetOutputPort("q_measured"), sensors.GetOutputPort("q_dot_measured")
 
     def set_start(self, handles, plant_context, x_start):
@@ -239,20 +248,34 @@ class StewartRobot(Robot):
             raise ConfigError("wrench.body", body, "'' or 'platform': the wrench acts on the platform")
         return handles.platform, np.asarray(point_B, dtype=float) if body else np.zeros(3)
 
-    def health_fault(self, handles, plant_context, health) -> Optional[str]:
-        """A closure error above ``health.max_closure_m``, or a leg out of stroke or cone."""
+    def health_fault(self, handles, plant_context, health, pose_too: bool = True) -> Optional[str]:
+        """A closure error above ``health.max_closure_m``, or (``pose_too``) the platform's pose out
+        of its workspace (a leg out of stroke or cone, near a singularity: :func:`pose_fault`)."""
         closure = closure_error(handles, plant_context)
         if closure > health.max_closure_m:
             return f"the loop-closure error {closure:.3g} m exceeds health.max_closure_m = {health.max_closure_m:g} m"
-        try:
-            check_pose(platform_pose(handles, plant_context), self.geometry)
-        except WorkspaceError as err:
-            return f"the platform left its workspace: {err}"
+        if pose_too:
+            fault, _ = pose_fault(platform_pose(handles, plant_context), self.geometry)
+            if fault is not None:
+                return self._fault_words(fault)
         return None
 
-    def add_health_observer(self, builder, handles, health, prefix=""):
+    def _fault_words(self, fault) -> str:
+        return f"the platform left its workspace: {pose_fault_words(fault, self.geometry)}"
+
+    def controller_health(self, health, Ts):
+        """The workspace check in the controller's sample, on its own pose x (the plant's, to the
+        closure error): :func:`pose_fault`; the closure stays with the plant's observer."""
+        from ..core.health import HealthCheck, samples_between_checks
+
+        g = self.geometry
+        limits = np.array([g.stroke_min, g.stroke_max, g.cone_limit_deg, g.max_condition], dtype=float)
+        return HealthCheck(samples_between_checks(health.check_period, Ts), limits,
+                           lambda q, x: pose_fault(x, g)[0], self._fault_words)
+
+    def add_health_observer(self, builder, handles, health, prefix="", controller_checks=False):
         def check(ctx):
-            return self.health_fault(handles, ctx, health)
+            return self.health_fault(handles, ctx, health, pose_too=not controller_checks)
 
         obs = builder.AddNamedSystem(prefix + "observer", HealthObserver(handles.plant, check, health.check_period))
         builder.Connect(handles.plant.get_state_output_port(), obs.get_input_port(0))

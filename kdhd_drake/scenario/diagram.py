@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, MatrixGain, Saturation, TrajectorySource
+from pydrake.systems.primitives import Adder, Gain, LogVectorOutput, MatrixGain, Multiplexer, Saturation, TrajectorySource
 
 from ..robots.base import RobotHandles
 from ..systems.contact_sensor import ContactSensor
@@ -34,6 +34,54 @@ class DiagramHandles:
     wrench: WrenchSource
     reference: object
     loggers: dict = field(default_factory=dict)
+
+
+# The controller reads the plant's state on one port and samples its reference beforehand where
+# it can (:func:`_add_controller`); False: its q, q_dot, x_d and twist ports, as a user's own
+# diagram wires them (the same numbers; the benchmarks measure what the ports cost).
+ONE_PORT_READ = True
+
+
+class _PartLog:
+    """Rows ``rows`` of a VectorLog, read as a VectorLog of their own (data, sample_times)."""
+
+    def __init__(self, log, rows):
+        self._log, self._rows = log, rows
+
+    def data(self):
+        return self._log.data()[self._rows]
+
+    def sample_times(self):
+        return self._log.sample_times()
+
+    def num_samples(self):
+        return self._log.num_samples()
+
+
+@dataclass(frozen=True)
+class LoggedPart:
+    """One signal of a logger that logs several at once (:func:`log_together`), or rows of another
+    signal's logger (a joint's position in the plant's state): ``FindLog(context)`` gives its rows
+    as a LogVectorOutput's logger gives its log."""
+
+    logger: object
+    rows: object  # a slice or an index array into the logger's vector
+
+    def FindLog(self, context):
+        return _PartLog(self.logger.FindLog(context), self.rows)
+
+
+def log_together(builder, ports: dict, period: float, name: str) -> dict:
+    """``ports`` (name -> vector output port) logged every ``period`` by one logger of a Multiplexer
+    of them (one publish a sample, not one each: each costs Drake's dispatch of an event): name ->
+    :class:`LoggedPart`, read as each port's own logger would be."""
+    sizes = [port.size() for port in ports.values()]
+    mux = builder.AddNamedSystem(name, Multiplexer(sizes))
+    for i, port in enumerate(ports.values()):
+        builder.Connect(port, mux.get_input_port(i))
+    logger = LogVectorOutput(mux.get_output_port(), builder, period)
+    ends = np.cumsum(sizes)
+    return {key: LoggedPart(logger, slice(int(end) - size, int(end))) for key, size, end in zip(ports, sizes, ends)}
 
 
 def reference_source(trajectory) -> TrajectorySource:
@@ -110,8 +158,9 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     r = resolve(scenario)
     s = r.scenario
     # The plant half and the controller half, the same as the bus's two programs, wired once here.
-    plant_side = add_plant_side(builder, r, prefix, live_wrench, log_effort=False)
-    ctrl_side = add_controller_side(builder, r, plant_side.q_port, plant_side.q_dot_port, prefix, live_gains,
+    # (the robot's checks of what the controller computes in its sample; the plant's observer the rest)
+    plant_side = add_plant_side(builder, r, prefix, live_wrench, log_effort=False, controller_checks=True)
+    ctrl_side = add_controller_side(builder, r, plant_side.q_port, plant_side.q_dot_port, prefix, live_gains, checks_health=True,
                                     reference=live_wrench is None, log_q=False)
     if s.passivity is not None:  # the passivity observer (and controller) on the controller's port
         from ..systems.passivity_monitor import PassivityMonitor
@@ -173,18 +222,28 @@ def _add_robot(builder, r, prefix):
     return handles, q_port, q_dot_port
 
 
-def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, reference=True):
+def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, reference=True, checks_health=False):
     """The ImpedanceController and its reference(s), wired to the sensors' ports: (controller,
-    reference); with ``reference`` False its x_desired input is left for the caller to set."""
+    reference source, None where the controller samples the reference itself); with ``reference``
+    False its x_desired input is left for the caller to set."""
     s = r.scenario
     if live_gains and r.schedule is not None:
         from ..core.errors import ConfigError
 
         raise ConfigError("schedule", "a list of changes", "no schedule where the gains are set live (the interactive mode)")
+    # One port read a sample where it can be: the plant's state itself where the sensors read it
+    # (in the scenario's own diagram; not on the bus), the reference sampled beforehand where
+    # nothing moves it while the run goes (no force loop, no live target).
+    sensors = q_port.get_system()
+    state_port = getattr(sensors, "state_port", None) if ONE_PORT_READ else None
+    selection = None if state_port is None else (sensors.q_index, sensors.v_index, sensors.state_size)
+    sampled = ONE_PORT_READ and reference and s.force is None and not live_gains
     ctrl = builder.AddNamedSystem(prefix + "controller", ImpedanceController(
         r.law, s.controller.actuation_delay_samples, s.controller.computation_delay, r.encoder, r.actuators,
         max_orientation_error_rad=s.health.max_orientation_error_rad, live_gains=live_gains or r.schedule is not None,
-        implementation=s.controller.implementation))
+        implementation=s.controller.implementation, plant_state_selection=selection,
+        reference_samples=r.reference_samples(r.n_samples + 3) if sampled else None,
+        health_check=r.robot.controller_health(s.health, r.Ts) if checks_health else None))
     if r.schedule is not None:  # the schedule's gains, taken at each sample (through the tank: paid for)
         from ..systems.gain_schedule import GainSchedule, TankedGainSchedule
 
@@ -195,9 +254,12 @@ def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, re
         if tank is not None:
             builder.Connect(ctrl.GetOutputPort("error"), schedule.GetInputPort("error"))
             builder.Connect(ctrl.GetOutputPort("error_dot"), schedule.GetInputPort("error_dot"))
-    builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
+    if state_port is None:
+        builder.Connect(q_port, ctrl.GetInputPort("q_measured"))
+    else:
+        builder.Connect(state_port, ctrl.GetInputPort("plant_state"))
     ref = None
-    if reference:
+    if reference and not sampled:
         ref = builder.AddNamedSystem(prefix + "reference", reference_source(r.reference))
         if s.force is not None:  # the force loop moves the reference along its direction
             tracker = builder.AddNamedSystem(prefix + "force_tracker", force_tracker(r))
@@ -205,11 +267,10 @@ def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, re
             builder.Connect(tracker.GetOutputPort("x_desired"), ctrl.GetInputPort("x_desired"))
         else:
             builder.Connect(ref.get_output_port(), ctrl.GetInputPort("x_desired"))
-    if r.law.derivative == "measured_velocity":
+    if r.law.derivative == "measured_velocity" and not sampled:
         ref_dot = builder.AddNamedSystem(prefix + "reference_dot", reference_source(r.reference_dot))
         builder.Connect(ref_dot.get_output_port(), ctrl.GetInputPort("x_desired_dot"))
-        builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
-    if r.law.kinematics.needs_joint_velocity and r.law.derivative != "measured_velocity":
+    if (r.law.derivative == "measured_velocity" or r.law.kinematics.needs_joint_velocity) and state_port is None:
         builder.Connect(q_dot_port, ctrl.GetInputPort("q_dot_measured"))
     return ctrl, ref
 
@@ -236,7 +297,7 @@ def _connect_actuation(builder, r, handles, q_dot_port, actuation_port, prefix):
         builder.Connect(actuation_port, handles.actuation_input_port)
 
 
-def _add_wrench_and_observer(builder, r, handles, prefix, live_wrench=None):
+def _add_wrench_and_observer(builder, r, handles, prefix, live_wrench=None, controller_checks=False):
     """The external wrench (connected when it is not zero) and the robot's health observer."""
     s, Ts, plant = r.scenario, r.Ts, handles.plant
     w = s.wrench
@@ -252,7 +313,7 @@ def _add_wrench_and_observer(builder, r, handles, prefix, live_wrench=None):
         wrench = builder.AddNamedSystem(prefix + "wrench", WrenchSource(plant, body, times, wrenches, p_BoBq_B))
     if live_wrench is None and not r.wrench_is_zero:  # an unconnected port applies no force, at no cost
         builder.Connect(wrench.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    observer = r.robot.add_health_observer(builder, handles, s.health, prefix)
+    observer = r.robot.add_health_observer(builder, handles, s.health, prefix, controller_checks)
     return wrench, observer
 
 
@@ -285,24 +346,35 @@ class PlantSide:
     force_W: object = None  # the force the tool applies on the environment (W), for the force loop
 
 
-def add_plant_side(builder, scenario, prefix: str = "", live_wrench=None, log_effort: bool = True) -> PlantSide:
+def add_plant_side(builder, scenario, prefix: str = "", live_wrench=None, log_effort: bool = True,
+                   controller_checks: bool = False) -> PlantSide:
     """Add the plant half of ``scenario`` to ``builder`` (``diagram`` None until built); with
     ``live_wrench`` (t -> (F_W, torque_W), sampled every Ts) the wrench comes from it; with
     ``log_effort`` the effort the plant is given is logged (the robot program's; in one diagram the
-    controller's own logger has it)."""
+    controller's own logger has it); with ``controller_checks`` its health observer leaves out what
+    the controller checks in its sample."""
     from pydrake.systems.primitives import PassThrough
 
     r = resolve(scenario)
     handles, q_port, q_dot_port = _add_robot(builder, r, prefix)
     actuation = builder.AddNamedSystem(prefix + "actuation", PassThrough(r.law.kinematics.num_q))
     _connect_actuation(builder, r, handles, q_dot_port, actuation.get_output_port(), prefix)
-    wrench, observer = _add_wrench_and_observer(builder, r, handles, prefix, live_wrench)
+    wrench, observer = _add_wrench_and_observer(builder, r, handles, prefix, live_wrench, controller_checks)
     contact = _add_contact_sensor(builder, r, handles, prefix)
     Ts = r.Ts
-    loggers = {"q": LogVectorOutput(q_port, builder, Ts), "wrench": LogVectorOutput(wrench.GetOutputPort("wrench_W"), builder, Ts),
-               "state": LogVectorOutput(handles.plant.get_state_output_port(), builder, Ts)}
+    # (one logger: the state, the wrench and the effort through a Multiplexer; q, where the sensors
+    # pick it from the state, as the state's rows, else a part of its own)
+    logged = {"wrench": wrench.GetOutputPort("wrench_W"), "state": handles.plant.get_state_output_port()}
     if log_effort:
-        loggers["effort"] = LogVectorOutput(actuation.get_output_port(), builder, Ts)
+        logged["effort"] = actuation.get_output_port()
+    sensors = q_port.get_system()
+    picked = getattr(sensors, "state_size", None) == handles.plant.num_multibody_states()  # (its indices are the plant state's)
+    if not picked:
+        logged["q"] = q_port
+    loggers = log_together(builder, logged, Ts, prefix + "plant_logs")
+    if picked:
+        state = loggers["state"]
+        loggers["q"] = LoggedPart(state.logger, np.arange(state.rows.start, state.rows.stop)[sensors.q_index])
     if contact is not None:
         loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
     force_W = _add_force_sensing(builder, r, handles, actuation.get_output_port(), contact, loggers, prefix)
@@ -403,16 +475,19 @@ class ControllerSide:
 
 
 def add_controller_side(builder, scenario, q_port, q_dot_port, prefix: str = "", live_gains: bool = False,
-                        reference: bool = True, log_q: bool = True) -> ControllerSide:
+                        reference: bool = True, log_q: bool = True, checks_health: bool = False) -> ControllerSide:
     """Add the controller half of ``scenario`` to ``builder``, its measurements from ``q_port`` and
     ``q_dot_port``; with ``log_q`` its loggers log the q it measures too (the program's: the plant
-    half, which logs it, is in another). ``live_gains``, ``reference``: as :func:`_add_controller`'s."""
+    half, which logs it, is in another); with ``checks_health`` the controller makes the robot's
+    checks of what it computes (:meth:`~kdhd_drake.robots.base.Robot.controller_health`; the plant
+    half then leaves them out: ``add_plant_side(controller_checks=True)``). ``live_gains``,
+    ``reference``: as :func:`_add_controller`'s."""
     r = resolve(scenario)
-    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference)
+    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference, checks_health)
     Ts = r.Ts
-    loggers = {"q": LogVectorOutput(q_port, builder, Ts)} if log_q else {}
-    loggers.update(tau=LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, Ts),
-                   diagnostics=LogVectorOutput(ctrl.GetOutputPort("diagnostics"), builder, Ts))
+    logged = {"q": q_port} if log_q else {}
+    logged.update(tau=ctrl.GetOutputPort("actuation"), diagnostics=ctrl.GetOutputPort("diagnostics"))
+    loggers = log_together(builder, logged, Ts, prefix + "controller_logs")
     if r.schedule is not None:
         sched = builder.GetSubsystemByName(prefix + "gain_schedule")
         loggers["gains_applied"] = LogVectorOutput(sched.GetOutputPort("applied"), builder, Ts)

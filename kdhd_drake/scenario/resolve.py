@@ -194,6 +194,21 @@ class ResolvedScenario:
         return reference_twist(self.scenario.trajectory, self.robot.kinematics.task, self.reference,
                                self.end_time + 2 * self.Ts, self.Ts)
 
+    def reference_samples(self, n: int | None = None):
+        """(x_d, x_d_dot): the reference at each sample t_k = k Ts, k = 0 .. n - 1 (n: ``n_samples``),
+        held at its end value beyond its end, as a TrajectorySource that holds it gives them; rows
+        of contiguous arrays (n x num_x; the twist n x num_e under the ``measured_velocity``
+        derivative, else None). Computed once, before a run, by whoever samples the reference
+        itself (the controller system, the bus's compiled path, libfranka's loop)."""
+        n = self.n_samples if n is None else n
+        end = self.reference.end_time()
+        times = [min(k * self.Ts, end) for k in range(n)]
+        x_d = np.ascontiguousarray([self.reference.value(t).ravel() for t in times])
+        if self.law.derivative != "measured_velocity":
+            return x_d, None
+        twist = self.reference_dot
+        return x_d, np.ascontiguousarray([twist.value(t).ravel() for t in times])
+
     @property
     def contact(self):
         """(ToolConfig, [EnvironmentObject]) when a tool is mounted, else None."""

@@ -40,7 +40,14 @@ class ImpedanceController(LeafSystem):
     Input ports: ``q_measured`` (num_q), ``x_desired`` (the pose, num_x, W frame: see
     :mod:`kdhd_drake.core.task_space`); with the ``measured_velocity`` derivative also
     ``q_dot_measured`` and ``x_desired_dot`` (the reference's twist, num_e), and
-    ``q_dot_measured`` when the kinematics' effort needs it (a null-space term).
+    ``q_dot_measured`` when the kinematics' effort needs it (a null-space term). Or, one port
+    read a sample (a scenario's own diagram, :func:`kdhd_drake.scenario.diagram.add_scenario`):
+    with ``plant_state_selection`` = (q_index, v_index, size) the input ``plant_state`` (the
+    plant's state, q and q_dot picked from it by index, as :class:`~.joint_sensors.JointSensors`
+    does) in place of ``q_measured`` and ``q_dot_measured``; with ``reference_samples`` = (x_d
+    rows, twist rows or None), the reference at t_k = k Ts computed beforehand, row k at sample k
+    (beyond the last row the last), in place of ``x_desired`` and ``x_desired_dot``. The same
+    numbers either way.
     Output ports from state (evaluated by Drake without calling Python): ``actuation`` (num_q, the
     effort on the plant) and ``diagnostics`` (the last sample's x_d, x (num_x each), e, e^(1),
     e^(alpha) (num_e each), W frame, in the order of :data:`DIAGNOSTICS`; then the joint positions the law used
@@ -85,7 +92,8 @@ class ImpedanceController(LeafSystem):
     def __init__(self, law: ImpedanceControlLaw, actuation_delay_samples: int = 0, computation_delay: float = 0.0,
                  encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None,
                  start_error_tolerance: float | None = 0.05, max_orientation_error_rad: float | None = None,
-                 live_gains: bool = False, implementation: str | None = None):
+                 live_gains: bool = False, implementation: str | None = None, plant_state_selection=None,
+                 reference_samples=None, health_check=None):
         super().__init__()
         # Live gains (the interactive mode): an abstract input port "gains" carrying ImpedanceGains,
         # read at each sample; a new value takes effect at that sample. The controller then steps a
@@ -111,6 +119,11 @@ class ImpedanceController(LeafSystem):
             implementation = "compiled" if compilable(law) else "python"
         self.implementation = check_implementation(implementation)
         self._compiled = CompiledLaw(law) if implementation == "compiled" else None
+        # The robot's health check in the sample (core.health.HealthCheck): inside the compiled call,
+        # or the Python specification after the Python law's step; a fault stops the run.
+        self._health, self._health_k = health_check, 0
+        if health_check is not None and self._compiled is not None:
+            self._compiled.native.set_health(int(health_check.every), np.ascontiguousarray(health_check.limits, dtype=float))
         nq, nx, ne = law.kinematics.num_q, law.kinematics.num_x, law.kinematics.num_e
         self._nq = nq
         self._delay = actuation_delay_samples
@@ -129,14 +142,40 @@ class ImpedanceController(LeafSystem):
         self._ready = self.DeclareDiscreteState(nq) if computation_delay > 0 else None
         self._direct = self._actuators is None and not self._delay and self._ready is None
         self._scratch = np.zeros(nq)
-        self._q_port = self.DeclareVectorInputPort("q_measured", nq)
-        self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
         self._use_velocity = law.derivative == "measured_velocity"
         self._use_q_dot = self._use_velocity or law.kinematics.needs_joint_velocity
-        if self._use_q_dot:
-            self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
-        if self._use_velocity:
-            self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", ne)
+        # The measurement: q (and q_dot) on ports of their own, or picked from the plant's state on
+        # one port (plant_state_selection); the reference: x_d (and its twist) on ports, or sampled
+        # beforehand (reference_samples). Each port is one evaluation a sample (about 17 us from
+        # Python, whatever its size), so a scenario's own diagram takes both of the second kind.
+        self._state_port = None
+        if plant_state_selection is None:
+            self._q_port = self.DeclareVectorInputPort("q_measured", nq)
+            if self._use_q_dot:
+                self._qdot_port = self.DeclareVectorInputPort("q_dot_measured", nq)
+        else:
+            q_index, v_index, state_size = plant_state_selection
+            self._q_index, self._v_index = np.asarray(q_index, dtype=int), np.asarray(v_index, dtype=int)
+            if self._q_index.shape != (nq,) or self._v_index.shape != (nq,):
+                raise ValueError(f"plant_state_selection: {nq} position and {nq} velocity indices, not "
+                                 f"{self._q_index.shape} and {self._v_index.shape}")
+            self._state_port = self.DeclareVectorInputPort("plant_state", int(state_size))
+        self._x_d_rows = self._x_d_dot_rows = None
+        if reference_samples is None:
+            self._xd_port = self.DeclareVectorInputPort("x_desired", nx)
+            if self._use_velocity:
+                self._xddot_port = self.DeclareVectorInputPort("x_desired_dot", ne)
+        else:
+            x_d_rows, x_d_dot_rows = reference_samples
+            self._x_d_rows = np.ascontiguousarray(x_d_rows, dtype=float)
+            if self._x_d_rows.ndim != 2 or self._x_d_rows.shape[1] != nx or not len(self._x_d_rows):
+                raise ValueError(f"reference_samples: rows of x_d ({nx} each), not an array of shape {self._x_d_rows.shape}")
+            if self._use_velocity:
+                self._x_d_dot_rows = np.ascontiguousarray(x_d_dot_rows, dtype=float)
+                if self._x_d_dot_rows.shape != (len(self._x_d_rows), ne):
+                    raise ValueError(f"reference_samples: the twist's rows ({len(self._x_d_rows)} x {ne}), not "
+                                     f"{self._x_d_dot_rows.shape}")
+            self._last_row = len(self._x_d_rows) - 1
         if self._live:
             from pydrake.common.value import AbstractValue
 
@@ -163,17 +202,32 @@ class ImpedanceController(LeafSystem):
         started = context.get_discrete_state(self._started).GetAtIndex(0) > 0
         history = context.get_discrete_state(self._history).value()
         q_dot = x_d_dot = None
-        if self._use_q_dot:
-            q_dot = self._qdot_port.Eval(context)
-        if self._use_velocity:
-            x_d_dot = self._xddot_port.Eval(context)
-        q = self._q_port.Eval(context)
-        if self._encoder is not None:
+        if self._state_port is None:
+            if self._use_q_dot:
+                q_dot = self._qdot_port.Eval(context)
+            q = self._q_port.Eval(context)
+        else:  # (one evaluation: the plant's state, q and q_dot picked from it)
+            plant_state = self._state_port.Eval(context)
+            q = plant_state[self._q_index]
+            if self._use_q_dot:
+                q_dot = plant_state[self._v_index]
+        k = None
+        if self._x_d_rows is None:
+            x_d = self._xd_port.Eval(context)
+            if self._use_velocity:
+                x_d_dot = self._xddot_port.Eval(context)
+        else:  # (sample k's row; beyond the last, the last: the reference's end value, held)
             k = round(context.get_time() / self._Ts)
+            row = min(k, self._last_row)
+            x_d = self._x_d_rows[row]
+            if self._use_velocity:
+                x_d_dot = self._x_d_dot_rows[row]
+        if self._encoder is not None:
+            if k is None:
+                k = round(context.get_time() / self._Ts)
             q = self._encoder.filter(self._encoder.measure(q, k), context.get_discrete_state(self._filtered).value(),
                                      started)
             discrete_state.get_mutable_vector(self._filtered).SetFromVector(q)
-        x_d = self._xd_port.Eval(context)
         if self._live:  # a new ImpedanceGains on the port takes effect at this sample
             gains = self._gains_port.Eval(context)
             if gains is not self._gains_used:
@@ -199,6 +253,8 @@ class ImpedanceController(LeafSystem):
                                         f"{np.round(q, 6).tolist()} give no valid pose: {err}") from err
         if diag is None:
             discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
+        if self._health is not None:
+            self._check_health(context, started, q, None if diag is None else angle, out if diag is None else None)
         if self._orientation is not None:
             if diag is None:
                 angle = float(np.linalg.norm(e[self._orientation]))
@@ -236,6 +292,25 @@ class ImpedanceController(LeafSystem):
         if not started:  # (the state on entry is a copy of the context's: later samples keep the 1)
             discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
         return _SUCCEEDED
+
+    def _check_health(self, context, started, q, angle, out):
+        """The health check of this sample: the compiled call's verdict (``angle`` < 0: a fault),
+        or, after the Python law's step (``out``), the check itself when due."""
+        from ..core.health import Fault
+
+        if out is None:
+            if angle >= 0.0:
+                return
+            fault = Fault(*self._compiled.native.fault)
+        else:
+            if not started:
+                self._health_k = 0
+            due = self._health_k % self._health.every == 0
+            self._health_k += 1
+            fault = self._health.check(np.asarray(q, dtype=float), out.x) if due else None
+            if fault is None:
+                return
+        raise SimulationHealthError(f"at t = {context.get_time():.4f} s {self._health.words(fault)}")
 
     def _tau_buffer(self, discrete_state):
         """Where the compiled law writes tau: the applied effort itself when nothing stands between

@@ -216,6 +216,14 @@ struct IIRFilter : Filter {
 
 // ---------------------------------------------------------------- kinematics (RobotKinematics)
 
+// A fault the health check in the compiled call found (core.health.Fault: the same codes,
+// held equal by a test): its code (HEALTHY: none), the joint or leg it names (-1: none), its value.
+enum FaultCode : int { HEALTHY = 0, JOINT_LIMIT = 1, SINGULAR = 2, LEG_STROKE = 3, LEG_CONE = 4, NEAR_SINGULAR = 5 };
+struct Fault {
+  int code = HEALTHY, index = -1;
+  double value = 0.0;
+};
+
 struct Kinematics {
   bool parallel = true;  // J_p with q_dot = J_p t (parallel), or J with t = J q_dot (serial)
   int num_q = 3;
@@ -226,6 +234,9 @@ struct Kinematics {
   virtual bool gravity_effort(const double* q, const double* x, double* tau_g) = 0;
   // The null-space term of a redundant arm, added to tau (none by default).
   virtual void add_nullspace(const double*, const MatrixXd&, const double*, double*) {}
+  // The robot's health check on this sample's q, pose x and J, with the robot's limits (its
+  // kinematics' health_check in Python, the same checks in the same order); none by default.
+  virtual Fault health(const double*, const double*, const MatrixXd&, const VectorXd&) { return {}; }
 };
 
 // ---------------------------------------------------------------- the law (core.control)
@@ -242,6 +253,12 @@ struct Law {
   MatrixXd J;
   VectorXd wrench, tau_g, twist;
   std::vector<double> f0;  // a first sample's filter state
+  // The health check in the call: every health_every samples from a first one (0: off), with the
+  // robot's limits; the last fault found.
+  int health_every = 0;
+  long health_k = 0;
+  VectorXd health_limits;
+  Fault fault;
 };
 
 }  // namespace kdhd

@@ -3,6 +3,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include "bus.hpp"
@@ -37,8 +38,9 @@ Eigen::Matrix4d pose(const In2& X) {
 }
 
 // The law of core.control.ImpedanceControlLaw.step for one sample, on raw buffers (sizes checked by
-// the callers). Returns the orientation error's angle (rad; 0 without an orientation), or NaN when
-// the measured q gives no pose (a workspace error, which the Python law then names).
+// the callers). Returns the orientation error's angle (rad; 0 without an orientation), NaN when
+// the measured q gives no pose (a workspace error, which the Python law then names), or -1 when
+// the health check ran at this sample and found a fault (L.fault; Python says it in words).
 }  // namespace
 
 double step_raw(Law& L, const double* state_in, bool started, const double* q, const double* x_d, const double* q_dot,
@@ -82,6 +84,11 @@ double step_raw(Law& L, const double* state_in, bool started, const double* q, c
     tv = L.J.transpose() * L.wrench + L.tau_g;  // serial_joint_effort: eqs. 13, 14
   if (kin.needs_joint_velocity) kin.add_nullspace(q, L.J, q_dot, tau);
   std::copy(tau, tau + nq, tau_out);
+  if (!started) L.health_k = 0;
+  if (L.health_every > 0 && L.health_k++ % L.health_every == 0) {  // (core.health.HealthCheck: the same rule)
+    L.fault = kin.health(q, x, L.J, L.health_limits);  // (a q that is not finite has no pose: NaN above)
+    if (L.fault.code != HEALTHY) return -1.0;
+  }
   if (L.task.kind != Task::pose) return 0.0;
   const double a = Map<Vec3>(e).norm();
   return L.task.orientation == 1 ? 2.0 * std::asin(std::min(a, 1.0)) : a;
@@ -118,6 +125,8 @@ void resize(Law& L) {
 using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 NB_MODULE(_laws, m) {
+  m.attr("FAULT_CODES") = nb::make_tuple(int(HEALTHY), int(JOINT_LIMIT), int(SINGULAR), int(LEG_STROKE), int(LEG_CONE),
+                                         int(NEAR_SINGULAR));
   m.doc() = "The impedance laws of kdhd_drake compiled (C++17, Eigen, Pinocchio): one call per sample.";
   // Laws held by Drake systems until the interpreter exits are not leaks.
   nb::set_leak_warnings(false);
@@ -210,6 +219,10 @@ NB_MODULE(_laws, m) {
         Eigen::JacobiSVD<MatrixXd> svd(J);
         return svd.singularValues()(svd.singularValues().size() - 1);
       })
+      .def("set_health", [](Law& L, int every, const In& limits) {  // the health check in the call (0: off)
+        L.health_every = every, L.health_limits = vec(limits), L.health_k = 0;
+      }, nb::arg("every"), nb::arg("limits"))
+      .def_prop_ro("fault", [](const Law& L) { return std::make_tuple(L.fault.code, L.fault.index, L.fault.value); })
       .def("step", &kdhd::step, nb::arg("state"), nb::arg("started"), nb::arg("q"), nb::arg("x_d"), nb::arg("q_dot"),
            nb::arg("x_d_dot"), nb::arg("state_out"), nb::arg("diagnostics"), nb::arg("tau"));
 

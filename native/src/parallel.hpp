@@ -138,6 +138,24 @@ struct Stewart : Kinematics {
 
   void jacobian(const double*, const double* x, MatrixXd& J) override { J = jacobian_of(x); }
 
+  // core.stewart_kinematics.pose_fault at the pose x: each leg's length within its stroke, then
+  // its lean within its cone (limits: stroke_min, stroke_max, cone_limit_deg, max_condition), then
+  // cond(J_p) at most max_condition.
+  Fault health(const double*, const double* x, const MatrixXd& J, const VectorXd& limits) override {
+    const Eigen::Matrix<double, 6, 3> L = legs(x);
+    for (int i = 0; i < 6; ++i) {
+      const double q = L.row(i).norm();
+      if (!(limits(0) <= q && q <= limits(1))) return Fault{LEG_STROKE, i, q};
+      const double cone = std::acos(std::max(-1.0, std::min(1.0, L(i, 2) / q))) * (180.0 / M_PI);  // (math.degrees)
+      if (cone > limits(2)) return Fault{LEG_CONE, i, cone};
+    }
+    Eigen::JacobiSVD<MatrixXd> svd(J);
+    const auto s = svd.singularValues();
+    const double c = s(0) / s(s.size() - 1);
+    if (c > limits(3)) return Fault{NEAR_SINGULAR, -1, c};
+    return {};
+  }
+
   // potential: V = g sum m z of the platform, the cylinders and the rods.
   double potential(const double* pose) const {
     const Mat3 R = quat_to_matrix(pose);

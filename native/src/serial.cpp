@@ -100,6 +100,18 @@ struct SerialArm : Kinematics {
     return true;
   }
 
+  // Serial.health_check: a joint at its limit (limits: the lower limits + margin, then the upper
+  // - margin, nq each), then J's smallest singular value below limits(2 nq).
+  Fault health(const double* q, const double*, const MatrixXd& J, const VectorXd& limits) override {
+    const int n = model.nv;
+    for (int i = 0; i < n; ++i)
+      if (q[i] <= limits(i) || q[i] >= limits(n + i)) return Fault{JOINT_LIMIT, i, q[i]};
+    Eigen::JacobiSVD<MatrixXd> svd(J);
+    const double s_min = svd.singularValues()(svd.singularValues().size() - 1);
+    if (s_min < limits(2 * n)) return Fault{SINGULAR, -1, s_min};
+    return {};
+  }
+
   // nullspace_projector and the term N (-K_n (q - q_n) - D_n q_dot).
   void add_nullspace(const double* q, const MatrixXd& J, const double* q_dot, double* tau) override {
     if (nullspace == 0) return;

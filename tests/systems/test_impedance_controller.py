@@ -77,10 +77,10 @@ def test_bad_delay_is_rejected():
 
 
 def test_controller_ports_are_named():
-    h = build_diagram(cases.case_a())
-    c = h.controller
-    for name in ("q_measured", "x_desired"):
-        assert c.HasInputPort(name)
+    law = ImpedanceControlLaw(gains_of(cases.case_a().controller), Puu3Kinematics())
+    for name in ("q_measured", "x_desired"):  # (a user's diagram; a scenario's reads the plant state: test_one_port_read)
+        assert ImpedanceController(law).HasInputPort(name)
+    c = build_diagram(cases.case_a()).controller
     for name in ("actuation", "x_measured", "error", "error_dot", "error_frac"):
         assert c.HasOutputPort(name)
 

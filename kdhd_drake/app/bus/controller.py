@@ -317,11 +317,9 @@ def compiled_answerer(r, msgs, lockstep: bool, gravity_by: str):
     nq, Ts, n = kin.num_q, r.Ts, r.n_samples
     law = CompiledLaw(r.law)
     law.start()
-    times = np.arange(n) * Ts
-    end = r.reference.end_time()
-    reference = np.ascontiguousarray([r.reference.value(min(t, end)).ravel() for t in times])
-    reference_dot = (np.ascontiguousarray([r.reference_dot.value(min(t, end)).ravel() for t in times])
-                     if r.law.derivative == "measured_velocity" else np.zeros((0, kin.num_e)))
+    reference, reference_dot = r.reference_samples()
+    if reference_dot is None:
+        reference_dot = np.zeros((0, kin.num_e))
     logs = (np.zeros((n, law.diagnostics_size)), np.zeros((n, nq)), np.zeros((n, nq)), np.zeros(n))
     lay = compiled_layout(msgs, nq)
     answerer = native.BusAnswerer(
