@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import check_choice
-from .errors import ConfigError
+from .errors import ConfigError, WorkspaceError
 from .fractional import check_history_start
 from .impedance import ImpedanceGains, impedance_wrench, parallel_joint_effort, serial_joint_effort
 from .linalg import solve

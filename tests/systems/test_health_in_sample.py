@@ -157,3 +157,19 @@ def test_the_fault_codes_are_the_compiled_calls():
 
     assert kdhd_drake_native.FAULT_CODES == tuple(range(len(health.FAULT_CODES)))
     assert (health.JOINT_LIMIT, health.SINGULAR, health.NEAR_SINGULAR) == (1, 2, 5)
+
+
+@pytest.mark.parametrize("implementation", ["compiled", "python"])
+def test_a_joint_position_that_is_not_finite_is_a_workspace_error_not_an_abort(implementation):
+    """(Drake's SetPositions aborts the process on a NaN: the law says it first.)"""
+    from kdhd_drake.core.compiled import law_of
+    from kdhd_drake.core.errors import WorkspaceError
+
+    if implementation == "compiled" and not native_available():
+        pytest.skip("the compiled laws are not built")
+    r, _ = _arm()
+    law = law_of(r.law, implementation)
+    q = np.array(r.robot.serial.q_guess, dtype=float)
+    q[2] = np.nan
+    with pytest.raises(WorkspaceError, match="not finite"):
+        law.step(np.zeros(r.law.state_size), False, q, r.reference.value(0.0).ravel(), np.zeros(7))
