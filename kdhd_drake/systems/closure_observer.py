@@ -3,6 +3,7 @@ run whose loops open, whose platform turns, or whose state is not finite."""
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -39,27 +40,33 @@ class ClosureObserver(LeafSystem):
         self.muted = False  # (the bus robot's reflex: a fault found is not found again until its recovery)
         self.faults = None  # a list: faults are noted there instead of stopping the run
 
-    def _calc(self, context, output):
+    def _measured(self, context):
+        """(x_W, closure error, rotation) at the input's state, or None where it is not finite."""
         state = self.get_input_port(0).Eval(context)
-        if not np.all(np.isfinite(state)):
-            output.SetFromVector(np.full(5, np.nan))
-            return
+        if not np.isfinite(state).all():
+            return None
         self._plant.SetPositionsAndVelocities(self._plant_context, state)
-        x, closure, angle = self._measure(self._plant_context)
-        output.SetFromVector(np.concatenate([x, [closure, angle]]))
+        return self._measure(self._plant_context)
 
-    def _check(self, context):
+    def _calc(self, context, output):
+        measured = self._measured(context)
+        output.SetFromVector(np.full(5, np.nan) if measured is None else np.concatenate([measured[0], measured[1:]]))
+
+    def _check(self, context):  # (measured here, not through the output port: one call from Drake, not two)
         if self.muted:
             return EventStatus.Succeeded()
         t = context.get_time()
-        v = self.get_output_port(0).Eval(context)
-        if not np.all(np.isfinite(v)):
+        measured = self._measured(context)
+        if measured is None:
             return self._fault(f"the plant state is not finite at t = {t:.4f} s")
-        if v[3] > self._max_closure:
-            return self._fault(f"loop-closure error {v[3]:.3g} m at t = {t:.4f} s exceeds "
+        _, closure, angle = measured
+        if not (math.isfinite(closure) and math.isfinite(angle)):
+            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
+        if closure > self._max_closure:
+            return self._fault(f"loop-closure error {closure:.3g} m at t = {t:.4f} s exceeds "
                                f"health.max_closure_m = {self._max_closure:g} m")
-        if v[4] > self._max_rotation:
-            return self._fault(f"platform rotation {v[4]:.3g} rad at t = {t:.4f} s exceeds "
+        if angle > self._max_rotation:
+            return self._fault(f"platform rotation {angle:.3g} rad at t = {t:.4f} s exceeds "
                                f"health.max_rotation_rad = {self._max_rotation:g} rad")
         return EventStatus.Succeeded()
 

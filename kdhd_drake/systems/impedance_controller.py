@@ -31,6 +31,7 @@ def diagnostics_layout(num_x: int, num_e: int, num_q: int) -> dict:
 
 
 _ONE = np.ones(1)
+_NO_ARRAY = np.zeros(0)  # (an input the law does not read)
 _SUCCEEDED = EventStatus.Succeeded()  # (made once: every sample returns it)
 
 
@@ -119,6 +120,7 @@ class ImpedanceController(LeafSystem):
             implementation = "compiled" if compilable(law) else "python"
         self.implementation = check_implementation(implementation)
         self._compiled = CompiledLaw(law) if implementation == "compiled" else None
+        self._native_step = None if self._compiled is None else self._compiled.native.step
         # The robot's health check in the sample (core.health.HealthCheck): inside the compiled call,
         # or the Python specification after the Python law's step; a fault stops the run.
         self._health, self._health_k = health_check, 0
@@ -240,11 +242,17 @@ class ImpedanceController(LeafSystem):
         try:
             if self._compiled is not None:  # one compiled call, into this system's state
                 diag = discrete_state.get_mutable_vector(self._diag).get_mutable_value()
-                tau = diag[self._tau_part]
-                angle = self._compiled.step_into(history, started, q, x_d, q_dot, x_d_dot,
-                                                 discrete_state.get_mutable_vector(self._history).get_mutable_value(), diag,
-                                                 self._tau_buffer(discrete_state))
-                e = diag[self._e_part]
+                tau_out = (discrete_state.get_mutable_vector(self._actuation).get_mutable_value() if self._direct
+                           else self._scratch)  # (the applied effort itself when nothing stands between)
+                history_out = discrete_state.get_mutable_vector(self._history).get_mutable_value()
+                if started:  # (the native call itself; CompiledLaw.step_into adds a first sample's start)
+                    angle = self._native_step(history, True, q, x_d, _NO_ARRAY if q_dot is None else q_dot,
+                                              _NO_ARRAY if x_d_dot is None else x_d_dot, history_out, diag, tau_out)
+                    if angle != angle:  # (no pose: the specification's WorkspaceError, saying why)
+                        self._compiled.step_into(history, True, q, x_d, q_dot, x_d_dot, history_out, diag, tau_out)
+                else:
+                    angle = self._compiled.step_into(history, False, q, x_d, q_dot, x_d_dot, history_out, diag, tau_out)
+                    e = diag[self._e_part]
             else:
                 history, out = law.step(history, started, q, x_d, q_dot, x_d_dot)
                 tau, e = out.tau, out.e
@@ -253,7 +261,7 @@ class ImpedanceController(LeafSystem):
                                         f"{np.round(q, 6).tolist()} give no valid pose: {err}") from err
         if diag is None:
             discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
-        if self._health is not None:
+        if self._health is not None and (diag is None or angle < 0.0):  # (compiled: Python only on a fault)
             self._check_health(context, started, q, None if diag is None else angle, out if diag is None else None)
         if self._orientation is not None:
             if diag is None:
@@ -275,7 +283,7 @@ class ImpedanceController(LeafSystem):
             if not started:
                 discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
             return _SUCCEEDED
-        applied = tau if diag is None else np.array(tau)
+        applied = tau if diag is None else np.array(diag[self._tau_part])
         if self._actuators is not None:
             previous = context.get_discrete_state(self._limited).value() if started else np.zeros(self._nq)
             applied = self._actuators.apply(applied, previous)
@@ -311,13 +319,6 @@ class ImpedanceController(LeafSystem):
             if fault is None:
                 return
         raise SimulationHealthError(f"at t = {context.get_time():.4f} s {self._health.words(fault)}")
-
-    def _tau_buffer(self, discrete_state):
-        """Where the compiled law writes tau: the applied effort itself when nothing stands between
-        (no actuator limits, no delays), else a buffer of its own."""
-        if self._direct:
-            return discrete_state.get_mutable_vector(self._actuation).get_mutable_value()
-        return self._scratch
 
     def _apply_ready(self, context, state):
         """t_k + d: the effort of sample k reaches the plant."""
