@@ -13,7 +13,10 @@ Prints Markdown tables of:
    plant driven by a C++ TrajectorySource replaying the run's own efforts (no controller, no
    Python), as a ratio in one run, and the law's cost per sample, with the compiled law (its one
    call into buffers) and the Python law beside it, and the goals of the compiled laws
-   (``--robots-only``: this table and the bus's goal run alone); then case A at
+   (``--robots-only``: these tables and the bus's goal run alone); then, per robot, where the
+   compiled run's time goes: the controller's four ports against its one port read, the health
+   check, the loggers, the sample's own work and Drake's call of a nearly empty Python update, per
+   sample, against the goals of issue #44; then case A at
    three plant steps against two ceilings: the same run with its law replaced by a table look-up of
    its own outputs (what any faster law in the same Python sample could reach), then also without
    the health check and without the loggers: the time per sample of the law, the check, the loggers
@@ -233,6 +236,7 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
 # The goals of the compiled laws (issue #32): the law per sample [us], and the speed against the
 # plant alone at a 1 ms plant step, by ROBOT_RUNS' scenario.
 LAW_GOAL_US = {"case_a": 5.0, "scara_approach": 5.0, "stewart_case_a": 15.0, "arm_reorient": 15.0}
+PARTS_GOAL = {"case_a": 0.85, "scara_approach": 0.70, "stewart_case_a": 0.85, "arm_reorient": 0.65}  # (issue #44)
 SPEED_GOAL = {"case_a": 0.80, "scara_approach": 0.70, "stewart_case_a": 0.70, "arm_reorient": 0.60}
 
 
@@ -290,6 +294,61 @@ def ceilings(name: str, duration: float, plant_step: float | None = None, repeat
     return tuple(times)
 
 
+def compiled_parts(name: str, duration: float, repeat=5):
+    """Where a compiled run's time goes, best of ``repeat`` each, one process, per sample [us]:
+    (the plant alone, the ports (the controller on its q, q_dot, x_d ports as a user's diagram wires
+    them, less the one port read of the scenario's), the health check (checked once instead of every
+    check_period), the loggers (LogVectorOutput adding nothing), the sample's own work (the sample
+    against one that only writes the run's recorded effort), and the floor: Drake's call of that
+    nearly empty Python update and the rest of the diagram), and the run's ratio to the plant."""
+    from unittest import mock
+
+    from pydrake.systems.framework import EventStatus
+
+    from kdhd_drake.scenario import diagram
+    from kdhd_drake.scenario.cases import shipped_scenario
+    from kdhd_drake.scenario.resolve import resolve
+    from kdhd_drake.scenario.run import simulate
+    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.systems.impedance_controller import ImpedanceController
+
+    r = resolve(with_changes(shipped_scenario(name), {"duration": duration}))
+    sig = simulate(r)
+    unchecked = resolve(with_changes(r.scenario, {"health.check_period": 1e3}))
+    tau = [np.ascontiguousarray(row) for row in sig["tau"]]
+
+    def writes_effort_only(self, context, state):  # (the effort the run applied at this sample, nothing else)
+        k = min(round(context.get_time() / self._Ts), len(tau) - 1)
+        state.get_mutable_discrete_state().get_mutable_vector(self._actuation).SetFromVector(tau[k])
+        return succeeded
+
+    def bare(floor=False):
+        with mock.patch.object(diagram, "LogVectorOutput", lambda *args, **kwargs: None):
+            if not floor:
+                return _advance_time(unchecked)
+            with mock.patch.object(ImpedanceController, "_sample", writes_effort_only):
+                return _advance_time(unchecked)
+
+    def ports():
+        with mock.patch.object(diagram, "ONE_PORT_READ", False):
+            return _advance_time(r)
+
+    succeeded = EventStatus.Succeeded()
+    times = {"plant": [], "ports": [], "run": [], "unchecked": [], "bare": [], "floor": []}
+    for _ in range(repeat):  # (interleaved: a change of the host's load falls on every column)
+        times["plant"].append(_replay_time(r, sig))
+        times["ports"].append(ports())
+        times["run"].append(_advance_time(r))
+        times["unchecked"].append(_advance_time(unchecked))
+        times["bare"].append(bare())
+        times["floor"].append(bare(floor=True))
+    b = {k: min(v) for k, v in times.items()}
+    n = r.n_samples
+    per = [(b["ports"] - b["run"]) / n, (b["run"] - b["unchecked"]) / n, (b["unchecked"] - b["bare"]) / n,
+           (b["bare"] - b["floor"]) / n, (b["floor"] - b["plant"]) / n, b["plant"] / n]
+    return [1e6 * v for v in per], b["plant"] / b["run"], b["plant"] / b["ports"], r.Ts
+
+
 def reproduce_time(extrapolate=True):
     from kdhd_drake.app.reproduce import reproduce
 
@@ -320,6 +379,12 @@ def main(argv=None):
         print(f"| {label}, {duration:g} s | {plant:.2f} s ({duration / plant:.1f}x real time) | {run:.2f} s | "
               f"**{plant / run:.2f}** (≥ {SPEED_GOAL[name]:.2f}) | **{per:.1f} µs** (≤ {LAW_GOAL_US[name]:g} µs) | {run_py:.2f} s | "
               f"{plant_py / run_py:.2f} | {per_py:.0f} µs |", flush=True)
+    print("\n| robot, run (compiled law, 1 ms plant) | Ts | speed: ports / one port read (goal) | per sample: ports, "
+          "health check, loggers, the sample's work, Drake's Python update and the rest, plant [µs] |\n|---|---|---|---|")
+    for label, name, duration in ROBOT_RUNS:
+        per, ratio, ratio_ports, Ts = compiled_parts(name, duration)
+        print(f"| {label}, {duration:g} s | {Ts * 1e3:g} ms | {ratio_ports:.2f} / **{ratio:.2f}** (≥ {PARTS_GOAL[name]:.2f}) | "
+              + ", ".join(f"{v:.1f}" for v in per) + " |", flush=True)
     print("\n| case A (7 s), plant step | speed: ratio to the plant alone |\n|---|---|")
     for h in (float(v) for v in args.plant_steps.split(",") if v.strip()):
         run, plant, _ = robot_benchmark("case_a", 7.0, plant_step=h)
