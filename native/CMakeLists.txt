@@ -25,7 +25,7 @@ foreach(header Eigen/Dense boost/variant.hpp pinocchio/algorithm/crba.hpp)
   endif()
 endforeach()
 
-nanobind_add_module(_laws NOMINSIZE src/module.cpp src/serial.cpp)
+nanobind_add_module(_laws NOMINSIZE src/module.cpp src/step.cpp src/serial.cpp)
 target_include_directories(_laws SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 # Pinocchio's own compile definitions (from its pinocchio_headers target)
 target_compile_definitions(_laws PRIVATE BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30

@@ -22,8 +22,6 @@ from .discretizations import IIRFilter, LongMemoryGL, TruncatedGL
 from .errors import ConfigError, WorkspaceError
 
 IMPLEMENTATIONS = ("compiled", "python")
-TASK_CODES = {"translation": 0, "schoenflies": 1, "pose": 2}
-ORIENTATION_CODES = {"rotation_vector": 0, "quaternion": 1}
 _NO_ARRAY = np.zeros(0)
 
 
@@ -80,7 +78,7 @@ def compiled_kinematics(kinematics):
     if getattr(kinematics, "compile_into", None) is None:
         raise ConfigError("controller.implementation", "compiled",
                           f"a robot with a compiled model ({type(kinematics).__name__} has none); or python")
-    law = native.Law(TASK_CODES[task.name], task.size, ORIENTATION_CODES[task.orientation_error])
+    law = native.Law(native.Task[task.name], task.size, native.Orientation[task.orientation_error])  # (the codes by name)
     kinematics.compile_into(law)
     return law
 

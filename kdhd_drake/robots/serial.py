@@ -153,8 +153,10 @@ class PlantKinematics(RobotKinematics):
     def compile_into(self, native) -> None:
         """This arm in a compiled law (:mod:`kdhd_drake.core.compiled`): a Pinocchio model of the
         same plant (:func:`describe_to_pinocchio`), the gravity, the null-space term and its damping."""
-        code = {"none": 0, "dynamic": 1, "classic": 2}[self.nullspace_kind]
-        native.set_serial(self._gravity, code, np.ascontiguousarray(self.K_n), np.ascontiguousarray(self.D_n), DAMPING_EPS, DAMPING_MAX)
+        from ..core.compiled import native_module
+
+        nullspace = native_module().Nullspace[self.nullspace_kind]  # (the compiled code, by name)
+        native.set_serial(self._gravity, nullspace, np.ascontiguousarray(self.K_n), np.ascontiguousarray(self.D_n), DAMPING_EPS, DAMPING_MAX)
         describe_to_pinocchio(self.plant, self.frame, native)
 
     def compiled_start(self, native) -> None:

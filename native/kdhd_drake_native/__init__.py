@@ -5,6 +5,8 @@ Not used on its own: :mod:`kdhd_drake.core.compiled` builds a :class:`Law` from 
 the bus's statuses with a :class:`BusAnswerer` around one.
 """
 
-from ._laws import BEYOND, CLOCK_BACK, CLOCK_JUMP, FAULT_CODES, NO_POSE, REPEAT, UNREADABLE, BusAnswerer, Law, puu3_closure
+from ._laws import (BEYOND, CLOCK_BACK, CLOCK_JUMP, NO_POSE, REPEAT, UNREADABLE, BusAnswerer, Fault, Law, Nullspace, Orientation, Task,
+                    puu3_closure, sample_of)
 
-__all__ = ["Law", "BusAnswerer", "REPEAT", "CLOCK_BACK", "CLOCK_JUMP", "UNREADABLE", "NO_POSE", "BEYOND", "FAULT_CODES", "puu3_closure"]
+__all__ = ["Law", "BusAnswerer", "REPEAT", "CLOCK_BACK", "CLOCK_JUMP", "UNREADABLE", "NO_POSE", "BEYOND", "Task", "Orientation",
+           "Nullspace", "Fault", "puu3_closure", "sample_of"]

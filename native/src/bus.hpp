@@ -5,15 +5,21 @@
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
 #include "laws.hpp"
+#include "step.hpp"
 
 namespace kdhd {
 
-double step_raw(Law& L, const double* state_in, bool started, const double* q, const double* x_d, const double* q_dot,
-                const double* x_d_dot, double* f_out, double* d, double* tau_out);
+// The controller's sample of a status stamped utime [us], the first stamped utime0: the nearest
+// integer to (utime - utime0) 1e-6 / Ts, halves away from zero (app.bus.transport.sample_of, its
+// specification, held equal by a test).
+inline long sample_of(int64_t utime, int64_t utime0, double Ts) {
+  return std::lround(static_cast<double>(utime - utime0) * 1e-6 / Ts);
+}
 
 inline uint64_t read_be64(const uint8_t* p) {
   uint64_t v;
@@ -72,7 +78,7 @@ struct BusAnswerer {
   long answer(const uint8_t* data, size_t size) {
     if (size != status_size || read_be64(data) != status_fingerprint) return kUnreadable;
     const int64_t utime = static_cast<int64_t>(read_be64(data + off_time));
-    const long k = started ? std::lround(static_cast<double>(utime - utime0) * 1e-6 / Ts) : 0;
+    const long k = started ? sample_of(utime, utime0, Ts) : 0;
     if (started && k == k_done) return kRepeat;
     if (started && k < k_done) return kClockBack;
     if (k >= n) return kBeyond;

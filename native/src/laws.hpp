@@ -92,7 +92,11 @@ inline void orientation_error(const double* qd, const double* q, int kind, doubl
 
 // ---------------------------------------------------------------- task space (core.task_space)
 
+// The codes the Python side names (exported by nb::enum_: Task, Orientation, Nullspace, Fault; the
+// Python side takes them by name from there, core.health's fault names held equal by a test).
 enum class Task { translation = 0, schoenflies = 1, pose = 2 };
+enum class Orientation { rotation_vector = 0, quaternion = 1 };
+enum class Nullspace { none = 0, dynamic = 1, classic = 2 };
 
 struct TaskSpace {
   Task kind = Task::translation;

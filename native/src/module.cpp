@@ -10,6 +10,7 @@
 #include "laws.hpp"
 #include "parallel.hpp"
 #include "serial.hpp"
+#include "step.hpp"
 
 namespace nb = nanobind;
 using namespace kdhd;
@@ -36,65 +37,6 @@ Eigen::Matrix4d pose(const In2& X) {
   if (X.shape(0) != 4 || X.shape(1) != 4) throw std::invalid_argument("a pose: a 4 x 4 homogeneous matrix");
   return mat(X);
 }
-
-// The law of core.control.ImpedanceControlLaw.step for one sample, on raw buffers (sizes checked by
-// the callers). Returns the orientation error's angle (rad; 0 without an orientation), NaN when
-// the measured q gives no pose (a workspace error, which the Python law then names), or -1 when
-// the health check ran at this sample and found a fault (L.fault; Python says it in words).
-}  // namespace
-
-double step_raw(Law& L, const double* state_in, bool started, const double* q, const double* x_d, const double* q_dot,
-                const double* x_d_dot, double* f_out, double* d, double* tau_out) {
-  Kinematics& kin = *L.kin;
-  const int ne = L.task.num_e, nx = L.task.num_x, nq = kin.num_q, nf = L.filter->state_size();
-  double *xd_s = d, *x = d + nx, *e = d + 2 * nx, *e_dot = e + ne, *e_frac = e_dot + ne, *q_used = e_frac + ne,
-         *tau = q_used + nq;
-  std::copy(x_d, x_d + nx, xd_s);
-  std::copy(q, q + nq, q_used);
-  if (!kin.forward(q, x)) return std::numeric_limits<double>::quiet_NaN();
-  L.task.error(x_d, x, e);
-  if (started) {
-    const double* e_previous = state_in + nf;
-    L.filter->step(state_in, e, f_out, e_frac);
-    for (int i = 0; i < ne; ++i) e_dot[i] = (e[i] - e_previous[i]) / L.Ts;
-  } else {
-    L.f0.resize(nf);
-    L.filter->initial_state(e, L.f0.data());
-    L.filter->step(L.f0.data(), e, f_out, e_frac);
-    for (int i = 0; i < ne; ++i) e_dot[i] = 0.0;
-  }
-  std::copy(e, e + ne, f_out + nf);
-  kin.jacobian(q, x, L.J);
-  if (L.measured_velocity) {  // x_d_dot - the twist from q_dot
-    Map<const VectorXd> qd(q_dot, nq);
-    if (kin.parallel)
-      L.twist = L.J.partialPivLu().solve(qd);
-    else
-      L.twist = L.J * qd;
-    for (int i = 0; i < ne; ++i) e_dot[i] = x_d_dot[i] - L.twist(i);
-  }
-  Map<VectorXd> ev(e, ne), edv(e_dot, ne), efv(e_frac, ne);
-  L.wrench = L.K_eff * ev + L.D * edv;  // impedance_wrench: eqs. 6, 10, 24
-  if (L.use_hd) L.wrench += L.HD * efv;
-  if (!kin.gravity_effort(q, x, L.tau_g.data())) return std::numeric_limits<double>::quiet_NaN();
-  Map<VectorXd> tv(tau, nq);
-  if (kin.parallel)
-    tv = L.J.transpose().partialPivLu().solve(L.wrench) + L.tau_g;  // parallel_joint_effort: eqs. 6, 10, 24
-  else
-    tv = L.J.transpose() * L.wrench + L.tau_g;  // serial_joint_effort: eqs. 13, 14
-  if (kin.needs_joint_velocity) kin.add_nullspace(q, L.J, q_dot, tau);
-  std::copy(tau, tau + nq, tau_out);
-  if (!started) L.health_k = 0;
-  if (L.health_every > 0 && L.health_k++ % L.health_every == 0) {  // (core.health.HealthCheck: the same rule)
-    L.fault = kin.health(q, x, L.J, L.health_limits);  // (a q that is not finite has no pose: NaN above)
-    if (L.fault.code != HEALTHY) return -1.0;
-  }
-  if (L.task.kind != Task::pose) return 0.0;
-  const double a = Map<Vec3>(e).norm();
-  return L.task.orientation == 1 ? 2.0 * std::asin(std::min(a, 1.0)) : a;
-}
-
-namespace {
 
 double step(Law& L, const In& state_in, bool started, const In& q, const In& x_d, const In& q_dot, const In& x_d_dot,
             Out state_out, Out diag, Out tau_out) {
@@ -125,16 +67,27 @@ void resize(Law& L) {
 using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 
 NB_MODULE(_laws, m) {
-  m.attr("FAULT_CODES") = nb::make_tuple(int(HEALTHY), int(JOINT_LIMIT), int(SINGULAR), int(LEG_STROKE), int(LEG_CONE),
-                                         int(NEAR_SINGULAR));
+  m.def("sample_of", &sample_of, nb::arg("utime"), nb::arg("utime0"), nb::arg("Ts"));  // (the bus's clock rule)
+  nb::enum_<Task>(m, "Task").value("translation", Task::translation).value("schoenflies", Task::schoenflies).value("pose", Task::pose);
+  nb::enum_<Orientation>(m, "Orientation")
+      .value("rotation_vector", Orientation::rotation_vector)
+      .value("quaternion", Orientation::quaternion);
+  nb::enum_<Nullspace>(m, "Nullspace").value("none", Nullspace::none).value("dynamic", Nullspace::dynamic).value("classic", Nullspace::classic);
+  nb::enum_<FaultCode>(m, "Fault")
+      .value("healthy", HEALTHY)
+      .value("joint_limit", JOINT_LIMIT)
+      .value("singular", SINGULAR)
+      .value("leg_stroke", LEG_STROKE)
+      .value("leg_cone", LEG_CONE)
+      .value("near_singular", NEAR_SINGULAR);
   m.doc() = "The impedance laws of kdhd_drake compiled (C++17, Eigen, Pinocchio): one call per sample.";
   // Laws held by Drake systems until the interpreter exits are not leaks.
   nb::set_leak_warnings(false);
 
   nb::class_<Law>(m, "Law")
-      .def("__init__", [](Law* L, int task, int size, int orientation) {
+      .def("__init__", [](Law* L, Task task, int size, Orientation orientation) {
         new (L) Law();
-        L->task = TaskSpace(task, size, orientation);
+        L->task = TaskSpace(static_cast<int>(task), size, static_cast<int>(orientation));
       }, nb::arg("task"), nb::arg("size"), nb::arg("orientation"))
       .def_prop_ro("num_e", [](const Law& L) { return L.task.num_e; })
       .def_prop_ro("num_x", [](const Law& L) { return L.task.num_x; })
@@ -190,9 +143,9 @@ NB_MODULE(_laws, m) {
       // The serial arm: joints in the order of q (parent: the index of the parent joint, 0 the
       // world; kind 0 revolute, 1 prismatic; X_parent_joint: the joint frame in its parent joint's
       // frame at q = 0), then bodies on joints (inertia about the body's origin, in its frame).
-      .def("set_serial", [](Law& L, bool gravity, int nullspace, const In& K_n, const In& D_n, double damping_eps,
+      .def("set_serial", [](Law& L, bool gravity, Nullspace nullspace, const In& K_n, const In& D_n, double damping_eps,
                             double damping_max) {
-        L.kin = make_serial_arm(L.task, gravity, nullspace, vec(K_n), vec(D_n), damping_eps, damping_max);
+        L.kin = make_serial_arm(L.task, gravity, static_cast<int>(nullspace), vec(K_n), vec(D_n), damping_eps, damping_max);
       })
       .def("add_joint", [](Law& L, int parent, int kind, const In& axis, const In2& X_parent_joint, const std::string& name,
                            double armature) {
@@ -222,7 +175,9 @@ NB_MODULE(_laws, m) {
       .def("set_health", [](Law& L, int every, const In& limits) {  // the health check in the call (0: off)
         L.health_every = every, L.health_limits = vec(limits), L.health_k = 0;
       }, nb::arg("every"), nb::arg("limits"))
-      .def_prop_ro("fault", [](const Law& L) { return std::make_tuple(L.fault.code, L.fault.index, L.fault.value); })
+      .def_prop_ro("fault", [](const Law& L) {  // (code, index, value) of the last fault the call found
+        return std::make_tuple(L.fault.code, L.fault.index, L.fault.value);
+      })
       .def("step", &kdhd::step, nb::arg("state"), nb::arg("started"), nb::arg("q"), nb::arg("x_d"), nb::arg("q_dot"),
            nb::arg("x_d_dot"), nb::arg("state_out"), nb::arg("diagnostics"), nb::arg("tau"));
 

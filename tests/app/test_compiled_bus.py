@@ -127,3 +127,19 @@ def test_iiwa_statuses_are_read_by_their_utime_and_answered_with_it():
     cmd = lcmt_iiwa_command.decode(a.command())
     assert cmd.utime == 0 and cmd.num_torques == 3 and cmd.num_joints == 0
     np.testing.assert_allclose(cmd.joint_torque, out.tau, rtol=1e-12, atol=1e-12)
+
+
+def test_the_sample_of_a_utime_is_one_rule_in_python_and_in_the_compiled_answerer():
+    """app.bus.transport.sample_of (the diagram path's) and bus.hpp's (the answerer's): the nearest
+    sample, halves away from zero, on both sides of utime0, at ties, next to them and at random."""
+    from kdhd_drake.app.bus.transport import sample_of
+
+    assert (sample_of(1_250_000, 0, 0.5), sample_of(-1_250_000, 0, 0.5)) == (3, -3)  # (2.5 and -2.5 samples: exact ties)
+    assert (sample_of(1_249_999, 0, 0.5), sample_of(1_750_000, 0, 0.5)) == (2, 4)
+    rng = np.random.default_rng(11)
+    cases = [(u, u0, Ts) for Ts in (0.5, 0.005, 0.001, 0.0025)
+             for u0 in (0, 1_700_000_000_123_456) for u in (u0 + d for d in (0, 1, 499, 500, 501, 2500, -2500, 1_250_000, -1_250_000))]
+    cases += [(int(u0 + d), int(u0), Ts) for u0, d, Ts in zip(rng.integers(0, 2**52, 2000), rng.integers(-10**9, 10**9, 2000),
+                                                             rng.choice([0.001, 0.005, 0.0025, 0.002], 2000))]
+    for u, u0, Ts in cases:
+        assert native.sample_of(u, u0, float(Ts)) == sample_of(u, u0, float(Ts)), (u, u0, Ts)

@@ -155,7 +155,7 @@ def test_the_compiled_platform_check_is_the_python_one_and_the_legs_lengths_by_h
 def test_the_fault_codes_are_the_compiled_calls():
     import kdhd_drake_native
 
-    assert kdhd_drake_native.FAULT_CODES == tuple(range(len(health.FAULT_CODES)))
+    assert [(f.name, f.value) for f in kdhd_drake_native.Fault] == [(name, i) for i, name in enumerate(health.FAULT_CODES)]
     assert (health.JOINT_LIMIT, health.SINGULAR, health.NEAR_SINGULAR) == (1, 2, 5)
 
 

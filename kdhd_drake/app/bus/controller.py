@@ -12,7 +12,7 @@ from ...core.errors import ConfigError
 from ...core.schedule import applied_diagonals
 from ...systems.gravity import with_gravity
 from .messages import bus_setup
-from .transport import DEFAULT_LCM_URL, BusLog, command_channel, gains_channel, lcm_bus, recover_channel, status_channel, utime_of
+from .transport import DEFAULT_LCM_URL, BusLog, command_channel, gains_channel, lcm_bus, recover_channel, sample_of, status_channel, utime_of
 
 
 def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controller", live_gains=False):
@@ -123,7 +123,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         if utime0 is None:
             utime0 = newest["utime"]
         # The controller's time: the robot's clock since its first status (the subscriber holds the newest too).
-        k = int(round((newest["utime"] - utime0) * 1e-6 / Ts))
+        k = sample_of(newest["utime"], utime0, Ts)
         times.clear()
         if k == k_done:  # a repeated status: its command was lost, send it again
             publish(again=True)
@@ -163,7 +163,7 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
     while k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
         times.clear()
         bus.HandleSubscriptions(10)
-        if times and int(round((newest["utime"] - utime0) * 1e-6 / Ts)) == k_done:
+        if times and sample_of(newest["utime"], utime0, Ts) == k_done:
             publish(again=True)
             quiet_until = time.perf_counter() + 0.3
     bus.close()

@@ -140,6 +140,17 @@ def utime_of(t: float) -> int:
     return int(round(t * 1e6))
 
 
+def sample_of(utime: int, utime0: int, Ts: float) -> int:
+    """The controller's sample k of a status stamped ``utime`` [us], the first stamped ``utime0``:
+    (utime - utime0) 1e-6 / Ts to the nearest integer, halves away from zero (C's lround: the
+    compiled answerer's rule, ``bus.hpp``'s ``sample_of``, held equal to this by a test)."""
+    x = (utime - utime0) * 1e-6 / Ts
+    k = int(x)  # (toward zero; x - k is exact)
+    if abs(x - k) >= 0.5:
+        k += 1 if x > 0 else -1
+    return k
+
+
 def utime_check(utime, expected_utime, newest_utime):
     if expected_utime is not None and utime != expected_utime:
         return "stale utime" if utime < expected_utime else "a utime from the future"
