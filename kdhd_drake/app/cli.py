@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import ConfigError, SimulationHealthError, UnstableGainsError, WorkspaceError
+from ..scenario.drivers import DRIVERS
 
 # What an interrupted command leaves behind (every file is written whole or not at all).
 INTERRUPTED = {
@@ -135,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
         b.add_argument("--channel-prefix", default=None,
                        help="channels PREFIX_STATUS and PREFIX_COMMAND (default: the scenario's driver.channel_prefix: PANDA for "
                             "!PandaDriver, as the Franka driver, KDHD for !IiwaDriver)")
-        b.add_argument("--messages", choices=("iiwa", "panda"), default=None,
+        b.add_argument("--messages", choices=tuple(DRIVERS), default=None,
                        help="the driver's message types, over the scenario's driver: lcmt_panda_* (!PandaDriver, the default for "
                             "the Panda model) or lcmt_iiwa_* (!IiwaDriver, any joint count, the default otherwise)")
         b.add_argument("--gravity-by", choices=("controller", "robot"), default=None,
@@ -169,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     rc.add_argument("scenario", help="the scenario YAML file the robot runs (its driver names the channels)")
     rc.add_argument("--lcm", default=None, metavar="URL", help="LCM URL (default: UDP multicast with ttl=0)")
     rc.add_argument("--channel-prefix", default=None, help="as the robot's (default: the scenario's driver)")
-    rc.add_argument("--messages", choices=("iiwa", "panda"), default=None, help="as the robot's (default: the scenario's driver)")
+    rc.add_argument("--messages", choices=tuple(DRIVERS), default=None, help="as the robot's (default: the scenario's driver)")
     fr = sub.add_parser("franka", help="the scenario's controller on a Franka in libfranka's torque loop (pylibfranka)")
     fr.add_argument("scenario", help="the scenario YAML file (a Franka arm, controller.Ts 0.001; its driver: !LibfrankaDriver)")
     fr.add_argument("--robot-ip", default=None, help="the robot's address (default: the driver's; franka-sim: 127.0.0.1)")
@@ -194,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--real-time", action="store_true",
                     help="the session ran in real time (commands stamped with the wall clock: their torques are not compared)")
     rp.add_argument("--channel-prefix", default=None, help="as the session's (default: the scenario's driver)")
-    rp.add_argument("--messages", choices=("iiwa", "panda"), default=None, help="as the session's (default: the scenario's driver)")
+    rp.add_argument("--messages", choices=tuple(DRIVERS), default=None, help="as the session's (default: the scenario's driver)")
     rp.add_argument("--gravity-by", choices=("controller", "robot"), default=None, help="as the session's (default: the scenario's driver)")
     it = sub.add_parser("interactive", help="the scenario in real time in the browser: gains and target on sliders, push/reset/record/stop")
     it.add_argument("scenario", help="scenario YAML file")

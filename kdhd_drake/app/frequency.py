@@ -236,6 +236,7 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     import matplotlib.pyplot as plt
 
     from .backends import Progress
+    from .plotting import LAW_COLORS as colors  # (each law's colour, as in every figure)
 
     out = ensure_writable_dir(out)
     r0 = resolve(scenario)
@@ -249,7 +250,6 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     w = np.logspace(-1, math.log10(0.8 * math.pi / Ts), 300)
     fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     results, mode_rows, z_rows, curve_rows, margins = {}, [], [], [], {}
-    colors = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
     md = ["| law | stable | largest abs(z) | delay margin [ms] | mode: frequency [Hz], damping ratio |", "|---|---|---|---|---|"]
     for law in laws:
         r = resolve(with_changes(scenario, {"controller.law": law}))

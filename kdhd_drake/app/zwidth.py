@@ -11,14 +11,12 @@ import numpy as np
 
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
-from ..core.impedance import ImpedanceGains, make_gains
+from ..core.impedance import LAWS, ImpedanceGains, make_gains
 from ..core.zwidth import SampledAxis, frequency_grid, z_width
 from ..scenario.resolve import resolve
 from ..scenario.schema import with_changes
 from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
 from .plotting import LAW_COLORS
-
-LAWS = ("KD", "KDHD", "KDHDc")
 
 
 def scenario_axis(r, law: str, axis: int, omega) -> tuple[SampledAxis, float, float, float]:

@@ -151,6 +151,8 @@ class Robot(ABC):
     # against 3.3 degrees at 8 Hz); on the Panda (a tree) the stepped model predicts the shipped KD
     # stable, as its simulation is, where the continuous one predicts a 52 Hz mode with |z| = 1.09.
     stepped_plant_in_analysis = False
+    # The bus driver a scenario of this robot speaks unless it says (scenario.drivers.DRIVERS' name).
+    default_driver = "iiwa"
 
     def inertia_at(self, x_start, handles: Optional[RobotHandles] = None, plant_config=None) -> Optional[np.ndarray]:
         """The robot's inertia in the external coordinates at rest at ``x_start``, for the linear

@@ -333,6 +333,13 @@ class SerialRobot(Robot):
     config_type = Serial
     stepped_plant_in_analysis = True  # (a tree: stepped as Drake steps it; see Robot)
 
+    @property
+    def default_driver(self) -> str:
+        """The Panda model speaks the Franka driver's messages; every other arm the iiwa's."""
+        from .panda_model import URDF_NAME
+
+        return "panda" if self.serial.model == URDF_NAME else "iiwa"
+
     def __init__(self, serial: Optional[Serial] = None, gravity: bool = False, plant_config=None,
                  orientation_error: str = "rotation_vector"):
         self.serial = serial or Serial()

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar, Union
 
 from ..core.fields import documented, with_resolved_types
 
@@ -43,12 +44,16 @@ class IiwaDriver(BusDriver):
     """``lcmt_iiwa_status`` / ``lcmt_iiwa_command`` in torque-only mode, through Drake's iiwa systems
     (any joint count): the default for every robot but the Panda."""
 
+    messages: ClassVar[str] = "iiwa"  # (its name on the command line's --messages; its message set: app.bus.messages)
+
 
 @with_resolved_types
 @dataclass
 class PandaDriver(BusDriver):
     """``lcmt_panda_status`` / ``lcmt_panda_command`` in torque mode, through Drake's Panda systems,
     as RobotLocomotion's Franka driver speaks them: the default for the Panda model."""
+
+    messages: ClassVar[str] = "panda"
 
     channel_prefix: str = documented("PANDA", doc="The channels PREFIX_STATUS and PREFIX_COMMAND (the Franka driver's: PANDA).")
     command_expiry_s: float = documented(0.1, unit="s", doc=(
@@ -88,4 +93,15 @@ class LibfrankaDriver:
         "A reference faster than this between two samples (a step) is refused before the robot moves."))
 
 
-DRIVERS = {"iiwa": IiwaDriver, "panda": PandaDriver}  # by the command line's --messages
+# Every driver variant, declared once here: the scenario's union, the bus's message sets (keyed by
+# these classes, app.bus.messages) and the command line's --messages choices come from these.
+BUS_DRIVERS = (IiwaDriver, PandaDriver)  # kdhd-drake robot / controller
+DRIVER_VARIANTS = BUS_DRIVERS + (LibfrankaDriver,)
+DriverVariant = Union[DRIVER_VARIANTS]
+DRIVERS = {d.messages: d for d in BUS_DRIVERS}  # by the command line's --messages
+
+
+def tags(drivers) -> str:
+    """The YAML tags of ``drivers``, for a message: ``!IiwaDriver or !PandaDriver``."""
+    names = [f"!{d.__name__}" for d in drivers]
+    return ", ".join(names[:-1]) + " or " + names[-1] if len(names) > 1 else names[0]

@@ -13,7 +13,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Union
+from typing import Optional
 
 from pydrake.geometry import Rgba
 from pydrake.multibody.plant import MultibodyPlantConfig
@@ -25,7 +25,7 @@ from ..core.fields import documented
 from ..robots.contact_geometry import EnvironmentObject, ToolConfig
 from ..robots.puu3 import Puu3, default_plant_config
 from ..robots.variants import RobotVariant
-from .drivers import IiwaDriver, LibfrankaDriver, PandaDriver
+from .drivers import DriverVariant
 
 TRAJECTORY_KINDS = ("trapezoid", "constant", "piecewise_linear")
 
@@ -335,7 +335,7 @@ class Scenario:
     robot: RobotVariant = documented(factory=Puu3, doc=(
         "The robot, a variant chosen by its YAML tag: `!Puu3` (the paper's parallel robot, the default), `!Serial` (an SDF or "
         "URDF model) or `!Stewart` (the Gough–Stewart platform); only the chosen robot's keys are written."))
-    driver: Optional[Union[IiwaDriver, PandaDriver, LibfrankaDriver]] = documented(None, doc=(
+    driver: Optional[DriverVariant] = documented(None, doc=(
         "The driver, a variant: `!IiwaDriver` (lcmt_iiwa_*, any robot) or `!PandaDriver` (lcmt_panda_*, as the Franka "
         "driver) for `kdhd-drake robot` / `controller` on the bus, `!LibfrankaDriver` for `kdhd-drake franka` (a Franka "
         "through libfranka); null: the Panda's bus driver for the Panda model, the iiwa's otherwise. "

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ...core.errors import ConfigError
+from ...scenario.drivers import BUS_DRIVERS, DRIVERS, IiwaDriver, PandaDriver, tags
 from .transport import utime_check, utime_of, wall_utime
 
 _LCM_SIZES = {"int8_t": 1, "int16_t": 2, "int32_t": 4, "int64_t": 8, "float": 4, "double": 8, "boolean": 1, "byte": 1}
@@ -264,22 +265,19 @@ def compiled_layout(msgs, nq: int) -> dict:
             "off_v": st[v], "command": data, "off_command_utime": cmd[msgs.command_fields[0]], "off_torque": cmd[msgs.command_fields[1]]}
 
 
-MESSAGES = {"IiwaDriver": IiwaMessages, "PandaDriver": PandaMessages}  # the message set of each driver variant
+MESSAGES = {IiwaDriver: IiwaMessages, PandaDriver: PandaMessages}  # the message set of each bus driver (scenario.drivers)
 
 
 def scenario_driver(r):
-    """The driver of the resolved scenario ``r``: its own, or by default the Panda's for the Panda
-    model and the iiwa's for every other robot."""
-    from ...robots.panda_model import URDF_NAME
-    from ...scenario.drivers import IiwaDriver, PandaDriver
-
+    """The driver of the resolved scenario ``r``: its own, or by default its robot's
+    (``Robot.default_driver``: the Panda's for the Panda model, the iiwa's for every other robot)."""
     if r.scenario.driver is not None:
-        if type(r.scenario.driver).__name__ not in MESSAGES:
+        if type(r.scenario.driver) not in MESSAGES:
             raise ConfigError("driver", f"!{type(r.scenario.driver).__name__}", (
-                "a bus driver (!PandaDriver or !IiwaDriver) for kdhd-drake robot / controller; a !LibfrankaDriver runs "
+                f"a bus driver ({tags(BUS_DRIVERS)}) for kdhd-drake robot / controller; a !LibfrankaDriver runs "
                 "with kdhd-drake franka"))
         return r.scenario.driver
-    return PandaDriver() if getattr(r.scenario.robot, "model", None) == URDF_NAME else IiwaDriver()
+    return DRIVERS[r.robot.default_driver]()
 
 
 def bus_setup(scenario, messages: str | None = None, **overrides):
@@ -290,7 +288,7 @@ def bus_setup(scenario, messages: str | None = None, **overrides):
     ``lockstep_wait_s``: the command line's flags) replaces the driver's field."""
     import dataclasses
 
-    from ...scenario.drivers import DRIVERS, GRAVITY_BY
+    from ...scenario.drivers import GRAVITY_BY
     from ...scenario.resolve import resolve
 
     r = resolve(scenario)
@@ -314,4 +312,4 @@ def bus_setup(scenario, messages: str | None = None, **overrides):
         raise ConfigError("driver.lockstep_wait_s", driver.lockstep_wait_s, "a time in seconds > 0")
     if not driver.channel_prefix:
         raise ConfigError("driver.channel_prefix", driver.channel_prefix, "a channel prefix (e.g. KDHD or PANDA)")
-    return r, MESSAGES[type(driver).__name__](), driver
+    return r, MESSAGES[type(driver)](), driver
