@@ -261,7 +261,7 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
         Z = loop.rendered_impedance(w)[:, a]
         # The controller's part: Z - M_aa (j w)^2, against K + D s + HD s^alpha.
         ctrl = Z + M_x[a, a] * w**2
-        ideal = ideal_impedance(g.K[a, a], g.D[a, a], g.HD[a, a] if law != "KD" else 0.0, g.alpha, w)
+        ideal = ideal_impedance(g.K[a, a], g.D[a, a], g.HD[a, a] if g.terms.half_derivative else 0.0, g.alpha, w)
         axes[0].loglog(w, np.abs(ctrl), color=colors.get(law), label=f"{law}: rendered (linear), Z - M s²")
         axes[0].loglog(w, np.abs(ideal), "--", color=colors.get(law), lw=1, label=f"{law}: ideal K + D s + HD s^α")
         axes[1].semilogx(w, np.degrees(np.angle(ctrl)), color=colors.get(law))

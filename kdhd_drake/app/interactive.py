@@ -26,7 +26,7 @@ import numpy as np
 from ..core.impedance import LAWS
 from .session import N_MAX, PUSH_DURATION_S, Session, replay  # noqa: F401  (the page drives a Session)
 
-LAW_SLIDER = "law 0/1/2"
+LAW_SLIDER = "law " + "/".join(str(i) for i in range(len(LAWS)))  # ("law 0/1/2")
 PUSH_SLIDER = "push force [N]"
 PUSH_AXIS_SLIDER = "push axis 0/1/2"
 ALPHA_SLIDER, N_SLIDER = "controller.alpha", "controller.n"
@@ -38,7 +38,7 @@ def tau_shown(units) -> str:
     N m (revolute), or both (the label short enough for Meshcat's ~15 characters)."""
     return f"max |tau| [{', '.join(dict.fromkeys(units))}]"
 # What the short slider labels mean (Meshcat's labels are about 15 characters wide): read-only lines.
-LEGEND = ("law: 0 KD, 1 KDHD, 2 KDHDc", "push axis: 0 x, 1 y, 2 z (W)", "alpha, n: the history kept")
+LEGEND = ("law: " + ", ".join(f"{i} {law}" for i, law in enumerate(LAWS)), "push axis: 0 x, 1 y, 2 z (W)", "alpha, n: the history kept")
 SHOW_EVERY_S = 0.1  # how often the page's numbers and the wrench arrow are redrawn (wall clock)
 RECORD_SECONDS = 10.0  # record: the signals and the Meshcat recording of the last this many seconds
 
@@ -71,7 +71,7 @@ class MeshcatControls:
             self.m.AddSlider(key, 0.1 * v, 5.0 * v, max(v * 1e-3, 1e-3), v)
         self.m.AddSlider("controller.zeta", 0.0, 2.0, 0.01, s.gains_vector[-3])
         self.m.AddSlider("controller.psi", 0.0, 4.0, 0.01, s.gains_vector[-2])
-        self.m.AddSlider(LAW_SLIDER, 0, 2, 1, s.gains_vector[-1])
+        self.m.AddSlider(LAW_SLIDER, 0, len(LAWS) - 1, 1, s.gains_vector[-1])
         c = s.r.scenario.controller
         self.m.AddSlider(ALPHA_SLIDER, 0.05, 1.95, 0.05, c.alpha)
         self.m.AddSlider(N_SLIDER, 1, N_MAX, 1, c.n)

@@ -8,9 +8,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..core.impedance import LAW_TERMS  # noqa: E402
 from .outputs import save_figure  # noqa: E402
 
-LAW_COLORS = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
+LAW_COLORS = {t.name: t.colour for t in LAW_TERMS}  # (each law's own, core.impedance.LAW_TERMS)
 
 
 def _label(sig):

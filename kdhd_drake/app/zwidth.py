@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
-from ..core.impedance import LAWS, ImpedanceGains, make_gains
+from ..core.impedance import LAWS, ImpedanceGains, law_terms, make_gains
 from ..core.zwidth import SampledAxis, frequency_grid, z_width
 from ..scenario.resolve import resolve
 from ..scenario.schema import with_changes
@@ -24,7 +24,7 @@ def scenario_axis(r, law: str, axis: int, omega) -> tuple[SampledAxis, float, fl
     ``axis`` (the diagonal of its W-frame gains there)."""
     g = r.gains
     return (SampledAxis.of_filter(law, r.law.filter, omega), float(g.K[axis, axis]), float(g.D[axis, axis]),
-            float(g.HD[axis, axis]) if law != "KD" else 0.0)
+            float(g.HD[axis, axis]) if law_terms(law).half_derivative else 0.0)
 
 
 def zwidth(out, scenario, b: float, delays=(0, 1, 2), axis: int = 0, K_max: float | None = None, points: int = 120) -> dict:
@@ -52,7 +52,7 @@ def zwidth(out, scenario, b: float, delays=(0, 1, 2), axis: int = 0, K_max: floa
     for law, (ax_law, K, D, HD) in per_law.items():
         for j, d in enumerate(delays):
             for i, (free, fixed) in enumerate((("D", dict(HD=HD)), ("HD", dict(D=D)))):
-                if free == "HD" and law == "KD":
+                if free == "HD" and not law_terms(law).half_derivative:
                     continue
                 region = z_width(ax_law, Ks, b, d, free=free, **fixed)
                 results[(law, d, free)] = region
@@ -102,7 +102,7 @@ def rule_half_damping(law: str, K: float, alpha: float, m: float = 5.0) -> float
     """HD = psi K^(1 - alpha/2) m^(alpha/2) (eq. 22 at any order, psi of comparison I); 0 for KD."""
     from ..core.impedance import half_damping_from_psi, table2_ratios
 
-    return 0.0 if law == "KD" else float(half_damping_from_psi(K, m, table2_ratios(law, "I")[1], alpha))
+    return float(half_damping_from_psi(K, m, table2_ratios(law, "I")[1], alpha)) if law_terms(law).half_derivative else 0.0
 
 
 def zwidth_chart(path, b: float, Ts: float, orders=(0.3, 0.5, 0.7, 1.0, 1.5), delays=(0, 1, 2), kind: str = "gl",

@@ -114,7 +114,7 @@ class CompiledLaw:
         state = self.law.set_gains(gains, state)
         if self.law.filter is not f:
             _set_filter(self.native, self.law.filter)
-        self.native.set_gains(c(gains.K_effective), c(gains.D), c(gains.HD), gains.law != "KD", float(gains.Ts),
+        self.native.set_gains(c(gains.K_effective), c(gains.D), c(gains.HD), gains.terms.half_derivative, float(gains.Ts),
                               self.law.derivative == "measured_velocity")
         return state
 

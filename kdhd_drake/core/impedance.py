@@ -17,7 +17,33 @@ from .errors import ConfigError
 from .fractional import check_memory, check_order, check_sample_time, gl_dc_gain
 from .linalg import solve
 
-LAWS = ("KD", "KDHD", "KDHDc")
+
+@dataclass(frozen=True)
+class LawTerms:
+    """A law's one declaration, which the rest reads: its name, whether it has the fractional term
+    HD e^(alpha) (eq. 10), whether its stiffness is compensated, K - H(1) HD in place of K, so that
+    its static stiffness stays K (eq. 24), and its colour in every figure."""
+
+    name: str
+    half_derivative: bool
+    compensated: bool
+    colour: str
+
+    @property
+    def static_stiffness_adds_hd(self) -> bool:
+        """The static stiffness is K + H(1) HD (the fractional term's DC gain not taken back)."""
+        return self.half_derivative and not self.compensated
+
+
+LAW_TERMS = (LawTerms("KD", False, False, "tab:blue"),  # eq. 6
+             LawTerms("KDHD", True, False, "tab:purple"),  # eq. 10
+             LawTerms("KDHDc", True, True, "goldenrod"))  # eq. 24
+LAWS = tuple(t.name for t in LAW_TERMS)
+
+
+def law_terms(law: str) -> LawTerms:
+    """The declaration of ``law`` (one of :data:`LAWS`)."""
+    return LAW_TERMS[LAWS.index(check_law(law))]
 
 
 @dataclass(frozen=True)
@@ -148,10 +174,15 @@ class ImpedanceGains:
         """The fractional filter's DC gain: W_alpha(n) / Ts^alpha for truncated GL, else H(1)."""
         return self.dc_gain if self.dc_gain is not None else gl_dc_gain(self.alpha, self.n, self.Ts)
 
+    @property
+    def terms(self) -> LawTerms:
+        """The law's declaration (:data:`LAW_TERMS`)."""
+        return law_terms(self.law)
+
     @cached_property
     def K_effective(self) -> np.ndarray:
         """The stiffness matrix that multiplies the error in the control law."""
-        if self.law == "KDHDc":
+        if self.terms.compensated:
             return compensated_stiffness(self.K, self.HD, dc_gain=self.filter_dc_gain)
         return self.K
 
@@ -159,7 +190,7 @@ class ImpedanceGains:
     def static_stiffness(self) -> np.ndarray:
         """Steady-state stiffness seen from outside: K for KD and KDHDc, K + H(1) HD for KDHD
         (H(1) = W_alpha(n)/Ts^alpha for truncated GL)."""
-        if self.law == "KDHD":
+        if self.terms.static_stiffness_adds_hd:
             return self.K + self.filter_dc_gain * self.HD
         return self.K
 
@@ -175,7 +206,7 @@ def table2_ratios(law: str, comparison: str) -> tuple[float, float]:
     if comparison not in TABLE2:
         raise ConfigError("comparison", comparison, f"one of {tuple(TABLE2)} (Table 2)")
     t = TABLE2[comparison]
-    return (t.zeta_kd, 0.0) if law == "KD" else (t.zeta_kdhd, t.psi_kdhd)
+    return (t.zeta_kdhd, t.psi_kdhd) if law_terms(law).half_derivative else (t.zeta_kd, 0.0)
 
 
 def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str | None = None,
@@ -187,7 +218,7 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
 
     The per-axis damping uses each principal stiffness (Section 5.3: "separately for each axis").
     """
-    check_law(law)
+    terms = law_terms(law)
     dim = len(k_P)
     R_WP = np.eye(dim) if R_WP is None else check_rotation(R_WP)
     if R_WP.shape == (3, 3) and dim == 4:
@@ -204,11 +235,11 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
             raise ConfigError("zeta", zeta, "a damping ratio >= 0, a comparison name, or d_P")
         d_P = damping_from_zeta(k_P, masses, check_positive(zeta, "zeta", allow_zero=True))
     if hd_P is None:
-        psi = 0.0 if (psi is None or law == "KD") else check_positive(psi, "psi", allow_zero=True)
+        psi = 0.0 if (psi is None or not terms.half_derivative) else check_positive(psi, "psi", allow_zero=True)
         hd_P = half_damping_from_psi(k_P, masses, psi, alpha)
     d_P = np.array([check_positive(v, f"d_P[{i}]", allow_zero=True) for i, v in enumerate(d_P)])
     hd_P = np.array([check_positive(v, f"hd_P[{i}]", allow_zero=True) for i, v in enumerate(hd_P)])
-    if law == "KD":
+    if not terms.half_derivative:
         hd_P = np.zeros(dim)
     K = check_spd(principal_to_world(k_P, R_WP, "k"), "K")
     D = principal_to_world(d_P, R_WP, "d")
@@ -224,7 +255,7 @@ def impedance_wrench(gains: ImpedanceGains, e, e_dot, e_frac) -> np.ndarray:
     KDHDc: (K - W_{1/2}(n)/Ts^{1/2} HD) e + D e^(1) + HD e^(1/2)   # eq. 24
     """
     f = gains.K_effective @ e + gains.D @ e_dot
-    if gains.law != "KD":
+    if gains.terms.half_derivative:
         f = f + gains.HD @ e_frac
     return f
 

@@ -29,7 +29,7 @@ def controller_state_space(gains, frac_filter=None, dim: int = 3):
     coordinate."""
     Ts, I = gains.Ts, np.eye(dim)
     K, D, HD = gains.K_effective, gains.D, gains.HD
-    if gains.law == "KD":
+    if not gains.terms.half_derivative:
         HD = np.zeros((dim, dim))
     if frac_filter is None or hasattr(frac_filter, "weights"):
         from .fractional import gl_weights

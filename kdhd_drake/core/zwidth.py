@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
+from .impedance import law_terms
 
 
 def frequency_grid(Ts: float, points: int = 1500) -> np.ndarray:
@@ -74,8 +75,8 @@ class SampledAxis:
     def parts(self, K: float, D: float, HD: float, free: str):
         """(C with the ``free`` gain at 0, C per unit of it) at :attr:`omega`  # eqs. 6, 10, 24 sampled"""
         dz = (1.0 - np.exp(-1j * self.omega * self.Ts)) / self.Ts  # the backward difference's response
-        frac = self.law != "KD"
-        comp = self.law == "KDHDc"
+        terms = law_terms(self.law)
+        frac, comp = terms.half_derivative, terms.compensated
 
         def C(K, D, HD):
             return (K - (self.dc_gain * HD if comp else 0.0)) + D * dz + (HD * self.H if frac else 0.0)

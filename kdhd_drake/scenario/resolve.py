@@ -16,7 +16,7 @@ from ..core.control import ImpedanceControlLaw, check_delays, check_derivative
 from ..core.errors import ConfigError
 from ..core.fractional import check_history_start
 from ..core.hardware import ActuatorLimits, EncoderModel, actuator_limits, encoder_model
-from ..core.impedance import ImpedanceGains, check_law, make_gains
+from ..core.impedance import ImpedanceGains, check_law, law_terms, make_gains
 from ..robots.base import Robot
 from ..robots.contact_geometry import check_contact
 from .reference import reference_trajectory
@@ -80,7 +80,7 @@ def _modal_gains(g, c, task, Lambda_W) -> ImpedanceGains:
     if explicit:
         raise ConfigError("controller.damping_design", "modal", f"zeta and psi (or a comparison), not explicit {', '.join(explicit)}")
     zeta, psi = table2_ratios(c.law, c.comparison) if c.comparison else (c.zeta, c.psi)
-    if zeta is None or (psi is None and c.law != "KD"):
+    if zeta is None or (psi is None and law_terms(c.law).half_derivative):
         raise ConfigError("controller.zeta", zeta, "zeta and psi (or a comparison) for the modal design")
     if Lambda_W is None:
         num_e = task if isinstance(task, int) else task.num_e
