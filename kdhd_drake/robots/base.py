@@ -8,6 +8,7 @@ from typing import Optional
 import numpy as np
 
 from ..core.control import RobotKinematics
+from ..core.errors import WorkspaceError
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])  # m/s^2, W frame
 
@@ -35,10 +36,11 @@ class RobotHandles:
         return self.plant.get_actuation_input_port(self.model_instance)
 
 
-def add_model_plant(builder, plant_config, model_path, gravity: bool, prefix: str = ""):
+def add_model_plant(builder, plant_config, model_path, gravity: bool, prefix: str = "", model_text: str | None = None):
     """A MultibodyPlant (Drake's ``plant_config`` applied by AddMultibodyPlant) and its SceneGraph
-    in ``builder``, named with ``prefix``, with the SDF ``model_path`` parsed and g = 9.81 m/s^2
-    along -z_W if ``gravity`` (else none); not finalized. Returns (plant, scene_graph, instance)."""
+    in ``builder``, named with ``prefix``, with the model file ``model_path`` parsed (or, with
+    ``model_path`` None, the SDFormat text ``model_text``) and g = 9.81 m/s^2 along -z_W if
+    ``gravity`` (else none); not finalized. Returns (plant, scene_graph, instance)."""
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlant
 
@@ -46,9 +48,15 @@ def add_model_plant(builder, plant_config, model_path, gravity: bool, prefix: st
     if prefix:
         plant.set_name(prefix + "plant")
         scene_graph.set_name(prefix + "scene_graph")
-    (instance,) = Parser(plant).AddModels(str(model_path))
+    (instance,) = (Parser(plant).AddModels(str(model_path)) if model_path is not None
+                   else Parser(plant).AddModelsFromString(model_text, "sdf"))
     plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if gravity else np.zeros(3))
     return plant, scene_graph, instance
+
+
+def reference_error(t: float, err) -> WorkspaceError:
+    """What a robot's ``check_reference`` raises: where the reference leaves the workspace, and why."""
+    return WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}")
 
 
 def set_joint_damping(plant, actuated_joints, friction) -> None:

@@ -17,12 +17,12 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
-from ..core.errors import ConfigError, WorkspaceError
+from ..core.errors import ConfigError
 from ..core.fields import documented, with_resolved_types
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, Puu3Kinematics, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors, add_joint_sensors
-from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, set_joint_damping
+from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, reference_error, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .puu3_model import PERPENDICULARITY_ARM, sdf_path
 
@@ -272,7 +272,7 @@ class Puu3Robot(Robot):
         xs = trajectory.vector_values(np.minimum(times, end)).T
         i, err = first_bad_pose(xs, self.geometry)
         if err is not None:
-            raise WorkspaceError(f"reference trajectory at t = {times[i]:.4g} s: {err}")
+            raise reference_error(times[i], err)
 
     def signal_spec(self):
         return {name: [(c, unit) for c in comps] for name, (comps, unit) in SIGNALS.items()}

@@ -30,7 +30,7 @@ from ..core.errors import ConfigError, WorkspaceError
 from ..core.fields import documented
 from ..core.task_space import TASK_SPACES, TaskSpace
 from ..systems.joint_sensors import add_joint_sensors
-from .base import Robot, RobotHandles, add_model_plant, robot_key, set_joint_damping
+from .base import Robot, RobotHandles, add_model_plant, reference_error, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
 
@@ -524,7 +524,7 @@ class SerialRobot(Robot):
             try:
                 q = self.kinematics.inverse(trajectory.value(min(t, end)).ravel(), q)
             except WorkspaceError as err:
-                raise WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}") from err
+                raise reference_error(t, err) from err
 
     def signal_spec(self):
         task = self.kinematics.task

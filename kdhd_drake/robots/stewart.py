@@ -35,7 +35,7 @@ from ..core.stewart_kinematics import (
 )
 from ..systems.health_observer import HealthObserver
 from ..systems.joint_sensors import add_joint_sensors
-from .base import GRAVITY_W, Robot, RobotHandles, robot_key, set_joint_damping
+from .base import Robot, RobotHandles, add_model_plant, reference_error, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import models_dir, sdf_visual
 
@@ -124,15 +124,7 @@ class StewartHandles(RobotHandles):
 def add_stewart(builder: DiagramBuilder, plant_config, geom: StewartGeometry, gravity: bool = False, prefix: str = "",
                 friction=None, contact=None) -> StewartHandles:
     """Add the platform (finalized, with its six ball constraints) and a SceneGraph to ``builder``."""
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant
-
-    plant, scene_graph = AddMultibodyPlant(plant_config, builder)
-    if prefix:
-        plant.set_name(prefix + "plant")
-        scene_graph.set_name(prefix + "scene_graph")
-    (instance,) = Parser(plant).AddModelsFromString(sdf_text(geom), "sdf")
-    plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if gravity else np.zeros(3))
+    plant, scene_graph, instance = add_model_plant(builder, plant_config, None, gravity, prefix, model_text=sdf_text(geom))
     platform = plant.GetBodyByName("platform", instance)
     rods = [plant.GetBodyByName(f"rod_{k}", instance) for k in range(1, 7)]
     for i, rod in enumerate(rods):
@@ -288,7 +280,7 @@ class StewartRobot(Robot):
             try:
                 check_pose(trajectory.value(min(t, end)).ravel(), self.geometry)
             except WorkspaceError as err:
-                raise WorkspaceError(f"reference trajectory at t = {t:.4g} s: {err}") from err
+                raise reference_error(t, err) from err
 
     def signal_spec(self):
         task = self.kinematics.task

@@ -9,7 +9,7 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from .health_observer import fault
+from .health_observer import fault, not_finite_words
 
 
 class ClosureObserver(LeafSystem):
@@ -58,10 +58,10 @@ class ClosureObserver(LeafSystem):
         t = context.get_time()
         measured = self._measured(context)
         if measured is None:
-            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
+            return self._fault(not_finite_words(t))
         _, closure, angle = measured
         if not (math.isfinite(closure) and math.isfinite(angle)):
-            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
+            return self._fault(not_finite_words(t))
         if closure > self._max_closure:
             return self._fault(f"loop-closure error {closure:.3g} m at t = {t:.4f} s exceeds "
                                f"health.max_closure_m = {self._max_closure:g} m")

@@ -30,8 +30,8 @@ class HealthObserver(LeafSystem):
             return EventStatus.Succeeded()
         t = context.get_time()
         state = self.get_input_port(0).Eval(context)
-        if not np.all(np.isfinite(state)):
-            return self._fault(f"the plant state is not finite at t = {t:.4f} s")
+        if not np.isfinite(state).all():
+            return self._fault(not_finite_words(t))
         self._plant.SetPositionsAndVelocities(self._plant_context, state)
         fault = self._check_fn(self._plant_context)
         if fault:
@@ -40,6 +40,11 @@ class HealthObserver(LeafSystem):
 
     def _fault(self, what: str):
         return fault(self, what)
+
+
+def not_finite_words(t: float) -> str:
+    """What an observer says of a plant state that is not finite (every observer's first check)."""
+    return f"the plant state is not finite at t = {t:.4f} s"
 
 
 def fault(observer, what: str):
