@@ -17,8 +17,8 @@ from kdhd_drake.app.cli import script_parser
 from kdhd_drake.core.extrapolation import observed_order, richardson_first_order
 from kdhd_drake.core.metrics import integral_absolute_error, max_abs, total_effort
 from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import with_changes
 
 STEPS = (2.5e-3, 1e-3, 5e-4, 2.5e-4)
 ACCURACIES = (1e-6, 1e-7, 1e-8)

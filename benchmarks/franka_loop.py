@@ -68,7 +68,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from kdhd_drake.app.franka import run_franka
     from kdhd_drake.app.franka_sim import FrankaSim
-    from kdhd_drake.scenario.schema import load_scenario, with_changes
+    from kdhd_drake.scenario.files import load_scenario, with_changes
 
     scenario = with_changes(load_scenario(ROOT / "scenarios" / "franka_pose.yaml"), {"duration": args.seconds})
     rows = []

@@ -145,9 +145,9 @@ def python_profile(name: str, duration: float, top: int = 8):
 
     from kdhd_drake.scenario.cases import shipped_scenario
     from kdhd_drake.scenario.diagram import build_diagram
+    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import make_simulator
-    from kdhd_drake.scenario.schema import with_changes
 
     r = resolve(with_changes(shipped_scenario(name), {"duration": duration}))
     sim = make_simulator(build_diagram(r))
@@ -204,9 +204,9 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
     the Python law's, its ``step``."""
     from kdhd_drake.core.compiled import CompiledLaw
     from kdhd_drake.scenario.cases import shipped_scenario
+    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import with_changes
 
     s = with_changes(shipped_scenario(name), {"duration": duration, "controller.implementation": implementation,
                                               **({"plant_config.time_step": plant_step} if plant_step else {})})
@@ -270,9 +270,9 @@ def ceilings(name: str, duration: float, plant_step: float | None = None, repeat
 
     from kdhd_drake.scenario import diagram
     from kdhd_drake.scenario.cases import shipped_scenario
+    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import with_changes
 
     # (The Python law: the look-up replaces its step; the compiled path would compile the real law.)
     changes = {"duration": duration, "controller.implementation": "python",
@@ -307,9 +307,9 @@ def compiled_parts(name: str, duration: float, repeat=5):
 
     from kdhd_drake.scenario import diagram
     from kdhd_drake.scenario.cases import shipped_scenario
+    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import with_changes
     from kdhd_drake.systems.impedance_controller import ImpedanceController
 
     r = resolve(with_changes(shipped_scenario(name), {"duration": duration}))

@@ -16,7 +16,7 @@ from selenium.webdriver.chrome.options import Options
 from selenium.webdriver.chrome.service import Service
 
 from kdhd_drake.app.interactive import MeshcatControls, Session
-from kdhd_drake.scenario.schema import load_scenario
+from kdhd_drake.scenario.files import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

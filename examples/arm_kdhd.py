@@ -23,7 +23,7 @@ from kdhd_drake.app.reproduce import run_all
 from kdhd_drake.core.contact_metrics import normal_force
 from kdhd_drake.core.metrics import integral_absolute_error, max_abs, settling_time, total_effort
 from kdhd_drake.scenario.cases import shipped_scenario
-from kdhd_drake.scenario.schema import with_changes
+from kdhd_drake.scenario.files import with_changes
 
 LAWS = ("KD", "KDHD", "KDHDc")
 SCENARIOS = ("arm_reorient", "arm_pose_step", "arm_contact", "arm_nullspace")

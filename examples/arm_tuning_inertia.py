@@ -22,9 +22,9 @@ from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.frequency import linear_loop, measure_slowest_mode, rule_mode
 from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_figure
 from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import with_changes
 
 LAWS = ("KD", "KDHD", "KDHDc")
 SOFT = {"controller.k_R": [35.0, 35.0, 20.0], "duration": 6.0}

@@ -19,7 +19,7 @@ from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_
 from kdhd_drake.app.reproduce import run_all
 from kdhd_drake.core.contact_metrics import contact_metrics, normal_force
 from kdhd_drake.scenario.cases import shipped_scenario
-from kdhd_drake.scenario.schema import with_changes
+from kdhd_drake.scenario.files import with_changes
 
 LAWS = ("KD", "KDHD", "KDHDc")
 SCENARIOS = ("contact_press", "contact_impact", "contact_slide")

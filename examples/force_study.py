@@ -26,8 +26,8 @@ from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_
 from kdhd_drake.app.reproduce import run_all
 from kdhd_drake.core.linear_analysis import controller_state_space, force_loop_on_wall
 from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import with_changes
 
 LAWS = ("KD", "KDHD", "KDHDc")
 COLORS = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}

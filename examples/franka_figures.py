@@ -26,8 +26,8 @@ def comparison(out: Path, seconds: float = 6.0):
 
     from kdhd_drake.app.franka import run_franka
     from kdhd_drake.app.franka_sim import FrankaSim
+    from kdhd_drake.scenario.files import load_scenario, with_changes
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import load_scenario, with_changes
 
     s = with_changes(load_scenario(ROOT / "scenarios" / "franka_pose.yaml"), {"duration": seconds})
     with FrankaSim(s, ROOT / ".venv-franka-sim"), tempfile.TemporaryDirectory() as tmp:
@@ -61,9 +61,9 @@ def delays(out: Path):
 
     from kdhd_drake.app.frequency import linear_loop, scenario_delay_margin
     from kdhd_drake.core.errors import SimulationHealthError
+    from kdhd_drake.scenario.files import load_scenario, with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import load_scenario, with_changes
 
     fig, ax = plt.subplots(figsize=(8, 4))
     rows = []

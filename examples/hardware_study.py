@@ -20,7 +20,7 @@ from kdhd_drake.core.hardware import noise_effort_std
 from kdhd_drake.core.metrics import table3_metrics
 from kdhd_drake.core.puu3_kinematics import jacobian
 from kdhd_drake.scenario import cases
-from kdhd_drake.scenario.schema import with_changes
+from kdhd_drake.scenario.files import with_changes
 
 LAWS = ("KD", "KDHD")
 ENCODER = {"sensors.resolution": [1e-6], "sensors.noise_sigma": [0.5e-6], "sensors.seed": 1}

@@ -25,9 +25,10 @@ import numpy as np
 from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_figure
 from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import EnergyTankConfig, GainChange, PassivityConfig, with_changes
+from kdhd_drake.scenario.schema import EnergyTankConfig, GainChange, PassivityConfig
 
 W = [3.0, -2.0, 5.0]
 

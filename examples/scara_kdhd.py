@@ -15,8 +15,8 @@ from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.plotting import plot_actuation_forces, plot_external_coordinates
 from kdhd_drake.core.metrics import integral_absolute_error, max_abs, total_effort
 from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import with_changes
 
 
 def scenario(law="KDHD", duration=5.0):

@@ -51,8 +51,8 @@ def record_scenario(path, scenario, camera_W, target_W, lift_m: float = 0.0, con
     ``path``: the scene lifted by ``lift_m`` (above Meshcat's ground grid), the camera at
     ``camera_W`` looking at ``target_W`` (W frame, before the lift)."""
     from ..scenario.diagram import CONTACT_NEWTONS_PER_METER, build_diagram
+    from ..scenario.files import with_changes
     from ..scenario.run import simulate
-    from ..scenario.schema import with_changes
 
     s = with_changes(scenario, {"visualization.publish_proximity": False, "visualization.publish_inertia": False})
     meshcat = offline_meshcat()

@@ -269,13 +269,13 @@ def main(argv=None) -> int:
             bode(args.out, args.alpha, args.Ts)
             print(f"wrote {args.out}/bode.png, bode.csv")
         elif args.command == "impedance":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .frequency import impedance
 
             impedance(args.out, load_scenario(args.scenario), args.frequencies, measure=not args.no_measure, axis=args.axis)
             print(f"wrote {args.out}/modes.md, impedance.png")
         elif args.command == "zwidth":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .zwidth import zwidth
 
             if any(d < 0 for d in args.delays):
@@ -284,7 +284,7 @@ def main(argv=None) -> int:
             print((Path(args.out) / "zwidth.md").read_text(), end="")
             print(f"wrote {args.out}/zwidth.png, zwidth.csv, zwidth.md")
         elif args.command in ("robot", "controller"):
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .bus.controller import run_controller
             from .bus.robot import run_robot
             from .bus.transport import DEFAULT_LCM_URL
@@ -312,7 +312,7 @@ def main(argv=None) -> int:
                 if not args.automatic_error_recovery:
                     return 4
         elif args.command == "franka":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .franka import run_franka
 
             summary = run_franka(load_scenario(args.scenario), args.out, args.robot_ip, args.realtime, args.limit_rate,
@@ -333,19 +333,19 @@ def main(argv=None) -> int:
                   f"{got['largest_command_difference_Nm']:.3g} N m")
             return 0 if got["largest_command_difference_Nm"] == 0.0 else 3
         elif args.command == "franka-sim":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .franka_sim import serve_scenario
 
             return serve_scenario(load_scenario(args.scenario), args.venv)
         elif args.command == "recover":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .bus.controller import send_recovery
             from .bus.transport import DEFAULT_LCM_URL
 
             channel = send_recovery(load_scenario(args.scenario), args.lcm or DEFAULT_LCM_URL, args.channel_prefix, args.messages)
             print(f"recover: sent an error recovery on {channel}")
         elif args.command == "replay":
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .bus.replay import replay
 
             if args.out:
@@ -363,7 +363,7 @@ def main(argv=None) -> int:
         elif args.command == "interactive":
             import math
 
-            from ..scenario.schema import load_scenario
+            from ..scenario.files import load_scenario
             from .interactive import run_interactive
 
             session = run_interactive(load_scenario(args.scenario), args.port, args.out,
@@ -372,7 +372,7 @@ def main(argv=None) -> int:
             print(f"interactive: {session.t:.2f} s, {len(session.changes)} changes; wrote {args.out}/"
                   "session.json, signals.csv, recording.html")
         elif args.command == "migrate":
-            from ..scenario.migrate import migrate_file
+            from ..scenario.files import migrate_file
 
             for f in args.files:
                 text, notes = migrate_file(f, write=not args.print)

@@ -29,7 +29,7 @@ from ..core.compiled import CompiledLaw
 from ..core.errors import ConfigError
 from ..core.fci import DELTA_T, limit_rate
 from ..scenario.drivers import LibfrankaDriver
-from ..scenario.schema import with_changes
+from ..scenario.files import with_changes
 
 REALTIME = ("enforce", "ignore")
 
@@ -297,7 +297,7 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
         write_json(out / "franka_log.json", summary)
         # the session, for replay_franka: the scenario as it ran (moved to the measured pose) and what
         # each cycle read and sent
-        from ..scenario.schema import dump_scenario
+        from ..scenario.files import dump_scenario
         from .outputs import atomic_write_text
 
         atomic_write_text(out / "scenario_run.yaml", dump_scenario(s))
@@ -314,8 +314,8 @@ def replay_franka(session) -> dict:
     the bit) and the cycles replayed."""
     from pathlib import Path
 
+    from ..scenario.files import load_scenario
     from ..scenario.resolve import resolve
-    from ..scenario.schema import load_scenario
 
     session = Path(session)
     for name in ("scenario_run.yaml", "franka_session.npz"):

@@ -11,8 +11,8 @@ import numpy as np
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
 from ..core.linear_analysis import closed_loop, controller_state_space, delay_margin, fit_sinusoid, ideal_impedance, mode_table
+from ..scenario.files import with_changes
 from ..scenario.resolve import resolve
-from ..scenario.schema import with_changes
 from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
 
 BODE_KINDS = {"gl, n = 10": dict(kind="gl", n=10), "gl, n = 1000 (gl_long)": dict(kind="gl_long", n=1000),

@@ -5,7 +5,7 @@ controller (``kdhd-drake controller --live-gains``).
 The control values are the scenario's: the principal stiffnesses (``controller.k_P[i]``, and
 ``controller.k_R[i]`` for a full pose), ``controller.zeta``, ``controller.psi``, ``controller.law``,
 ``controller.alpha`` and ``controller.n``. The gains follow from them by the scenario's own rule
-(:func:`~kdhd_drake.scenario.resolve.controller_gains`: Table 2's with the new zeta and psi) and are
+(:func:`~kdhd_drake.scenario.gains.controller_gains`: Table 2's with the new zeta and psi) and are
 blended in from those applied at the moment over ``transition_s`` by the schedule's quintic
 (:func:`~kdhd_drake.core.schedule.blend_gains`: K stays positive definite, a new alpha blended for
 GL, the controller's history kept).
@@ -50,8 +50,8 @@ class LiveGains:
     def gains_of(self, v, order=None):
         """The controller's gains for the control values ``v`` (stiffnesses, zeta, psi, law) and
         ``order`` (alpha, n; None: those in force), by the scenario's rule and its filter's kind."""
-        from ..scenario.resolve import controller_gains, iir_dc_gain
-        from ..scenario.schema import with_changes
+        from ..scenario.files import with_changes
+        from ..scenario.gains import controller_gains, iir_dc_gain
 
         order = self.order if order is None else order
         changes = {k: float(x) for k, x in zip(self.gain_keys[:-1], v[:-1])}
@@ -132,7 +132,7 @@ def _number(key, value) -> float:
 
 def _order_value(key, value, n_max):
     if key == "controller.alpha":
-        from ..scenario.resolve import check_damper_order
+        from ..scenario.gains import check_damper_order
 
         return check_damper_order(value, key)
     v = int(round(_number(key, value)))

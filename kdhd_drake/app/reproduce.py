@@ -101,7 +101,7 @@ def run_all(scenarios, jobs=None, progress=True, pool=None, work_s=None):
 def write_run_scenarios(folder: Path, results) -> None:
     """Every run's scenario as it ran (``kdhd-drake run`` runs it again), one YAML file per run,
     named after the scenario and a hash of the whole of it."""
-    from ..scenario.schema import dump_scenario, scenario_hash
+    from ..scenario.files import dump_scenario, scenario_hash
 
     folder.mkdir()
     for key, sig in sorted(results.items()):

@@ -12,9 +12,9 @@ from ..core.contact_metrics import contact_metrics
 from ..core.extrapolation import extrapolate_metrics
 from ..core.linear_analysis import mode_table
 from ..core.metrics import integral_absolute_error, max_abs, settling_time, table3_metrics, total_effort
+from ..scenario.files import dump_scenario, load_scenario
 from ..scenario.resolve import refined
 from ..scenario.run import simulate
-from ..scenario.schema import dump_scenario, load_scenario
 from .frequency import linear_loop, scenario_delay_margin
 from .outputs import atomic_write_text, check_writable_dir, ensure_writable_dir, write_csv, write_json
 

@@ -218,7 +218,7 @@ class Session:
 
     def log(self) -> dict:
         """The session as data: its scenario (as YAML) and every change (time, key, value)."""
-        from ..scenario.schema import dump_scenario
+        from ..scenario.files import dump_scenario
 
         return {"scenario": dump_scenario(self.initial_scenario), "duration_s": self.t, "transition_s": self.transition_s,
                 "changes": [{"t": c.t, "key": c.key, "value": c.value} for c in self.changes]}
@@ -226,7 +226,7 @@ class Session:
 
 def replay(session_log: dict) -> Session:
     """Run a session's log again: the same scenario, each change at its sample. Returns the session."""
-    from ..scenario.schema import load_scenario_text
+    from ..scenario.files import load_scenario_text
 
     s = Session(load_scenario_text(session_log["scenario"], source="session"), transition_s=session_log.get("transition_s", 0.0))
     changes = sorted(session_log["changes"], key=lambda c: c["t"])

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError, KdhdError, SimulationHealthError, WorkspaceError
-from ..scenario.schema import Scenario, dump_scenario, load_scenario, load_scenario_text, scenario_hash, with_changes
+from ..scenario.files import dump_scenario, load_scenario, load_scenario_text, scenario_hash, with_changes
+from ..scenario.schema import Scenario
 from .backends import Progress, make_backend
 from .outputs import atomic_write_bytes, ensure_writable_dir, write_csv
 

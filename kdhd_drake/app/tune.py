@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
-from ..scenario.schema import Scenario, dump_scenario, with_changes
+from ..scenario.files import dump_scenario, with_changes
+from ..scenario.schema import Scenario
 from .backends import Progress, make_backend
 from .outputs import atomic_write_text, ensure_writable_dir
 from .sweep import read_spec_file, run_point, spec_from_dict, write_table

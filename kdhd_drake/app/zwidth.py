@@ -13,8 +13,8 @@ from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
 from ..core.impedance import LAWS, ImpedanceGains, law_terms, make_gains
 from ..core.zwidth import SampledAxis, frequency_grid, z_width
+from ..scenario.files import with_changes
 from ..scenario.resolve import resolve
-from ..scenario.schema import with_changes
 from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
 from .plotting import LAW_COLORS
 

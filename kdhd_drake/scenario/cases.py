@@ -8,7 +8,8 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Optional
 
-from .schema import Scenario, load_scenario, with_changes
+from .files import load_scenario, with_changes
+from .schema import Scenario
 
 # Case C's force: the discussion fits (100, 0, 100) N, the text prints (0, 100, 100) N (docs/paper.md).
 CASE_C_FORCES = {"discussion": [100.0, 0.0, 100.0], "text": [0.0, 100.0, 100.0]}

@@ -86,31 +86,3 @@ def migrate_text(text: str) -> tuple[str, list[str]]:
     if rest:
         out += _dump(rest)
     return out, notes
-
-
-def migrate_file(path, write: bool = True) -> tuple[str, list[str]]:
-    """The new form of the scenario file ``path`` and the notes; with ``write``, the file rewritten
-    (whole, atomically) when it was of the old form. The result is checked to load."""
-    import os
-    import tempfile
-    from pathlib import Path
-
-    from ..core.errors import ConfigError
-    from .schema import load_scenario_text
-
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise ConfigError("scenario file", str(path), f"a readable YAML file ({err.strerror})") from err
-    try:
-        new, notes = migrate_text(text)
-    except (ValueError, yaml.YAMLError) as err:
-        raise ConfigError("scenario file", str(path), f"an old-form scenario that can be migrated ({err})") from err
-    load_scenario_text(new, source=f"{path} (migrated)")
-    if write and new != text:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-        with os.fdopen(fd, "w") as f:
-            f.write(new)
-        os.replace(tmp, path)
-    return new, notes

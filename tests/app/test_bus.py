@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from conftest import SCENARIOS
 
+from kdhd_drake.scenario.files import load_scenario
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario
 
 pytestmark = pytest.mark.slow
 EXE = [sys.executable, "-m", "kdhd_drake.app.cli"]

@@ -7,8 +7,8 @@ import pytest
 from conftest import SCENARIOS
 
 from kdhd_drake.core.compiled import CompiledLaw
+from kdhd_drake.scenario.files import load_scenario
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import load_scenario
 
 native = pytest.importorskip("kdhd_drake_native", reason="the compiled laws are not built (make install builds them)")
 
@@ -93,7 +93,7 @@ def test_gravity_by_robot_leaves_the_models_gravity_out_of_the_command():
 
     from kdhd_drake.app.bus.messages import PandaMessages
     from kdhd_drake.robots.panda_model import urdf_path
-    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.scenario.files import with_changes
 
     r = resolve(with_changes(load_scenario(SCENARIOS / "arm_reorient.yaml"), {"gravity": True}))
     both, _ = _answerer(r, PandaMessages())

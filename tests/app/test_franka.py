@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kdhd_drake.scenario.schema import load_scenario, with_changes
+from kdhd_drake.scenario.files import load_scenario, with_changes
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "scenarios" / "franka_pose.yaml"

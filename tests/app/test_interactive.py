@@ -11,7 +11,7 @@ from conftest import SCENARIOS
 from helpers import chromium, skip_or_fail
 
 from kdhd_drake.app.interactive import MeshcatControls, Session, replay
-from kdhd_drake.scenario.schema import load_scenario
+from kdhd_drake.scenario.files import load_scenario
 
 # Case B (KDHDc: the static stiffness is K) at rest under its 100 N; the x stiffness is set to
 # 5000 N/m and a 10 N push along x_W displaces the platform by F / k = 2 mm (within 5%).
@@ -443,7 +443,7 @@ def test_live_kdhdc_with_an_oustaloup_filter_keeps_the_static_stiffness_k(tmp_pa
     # 100 N along x (held) settles at F/k = 20 mm from x_d whatever the filter.
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.scenario.files import with_changes
 
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     scenario = with_changes(load_scenario(SCENARIOS / "case_b.yaml"), {"controller.discretization.kind": "oustaloup",

@@ -83,8 +83,8 @@ def test_a_run_plot_has_no_empty_panel(tmp_path):
         seen["hidden"] = [not ax.get_visible() for ax in fig.axes]
         return real_save(fig, path, **kw)
 
+    from kdhd_drake.scenario.files import load_scenario, with_changes
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import load_scenario, with_changes
 
     sig = simulate(with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"), {"duration": 0.05}))
     plotting.save_figure = keep
@@ -150,7 +150,7 @@ def test_unstable_gains_are_said_before_the_run_and_refused_with_strict(tmp_path
 
 def test_a_schedule_to_unstable_gains_is_said_by_its_index_and_time(tmp_path, capsys):
     from kdhd_drake.app.runner import stability_warnings
-    from kdhd_drake.scenario.schema import load_scenario
+    from kdhd_drake.scenario.files import load_scenario
 
     s = _arm(tmp_path, "sched.yaml", extra="\nschedule:\n  - {t: 2.5, transition_s: 0.2, k_P: [5000.0, 5000.0, 5000.0]}\n")
     found = stability_warnings(load_scenario(s))
@@ -211,8 +211,8 @@ def test_files_the_loader_refused_badly_now_say_what_is_wrong(tmp_path, capsys, 
 
 def test_two_keys_of_which_one_wins_are_said(tmp_path, recwarn):
     from kdhd_drake.core.errors import ScenarioWarning
+    from kdhd_drake.scenario.files import load_scenario
     from kdhd_drake.scenario.resolve import resolve
-    from kdhd_drake.scenario.schema import load_scenario
 
     s = _arm(tmp_path, "w.yaml", [("controller:\n", "controller:\n  auto_mass: true\n  d_P: [100.0, 100.0, 100.0]\n")])
     resolve(load_scenario(s))
@@ -230,8 +230,8 @@ def test_a_minimal_panda_scenario_runs_or_names_the_keys_that_fit_the_robot(tmp_
     inverse kinematics no longer ends at joint 4's limit (from the middle of each joint's range
     when 0.3 rad each does): the start joints are inside every limit."""
     from kdhd_drake.core.errors import ConfigError
+    from kdhd_drake.scenario.files import load_scenario_text
     from kdhd_drake.scenario.resolve import resolve
-    from kdhd_drake.scenario.schema import load_scenario_text
 
     base = "robot: !Serial\n  model: panda.urdf\n  end_effector_frame: panda_tool\n{coords}controller:\n  k_P: [1500.0, 1500.0, 1500.0]\n"
     with pytest.raises(ConfigError, match=r"robot\.coordinates"):
@@ -253,7 +253,7 @@ def test_modes_md_has_whole_entries_and_points_to_modes_csv_for_the_rest(tmp_pat
     import re
 
     from kdhd_drake.app.frequency import impedance
-    from kdhd_drake.scenario.schema import load_scenario
+    from kdhd_drake.scenario.files import load_scenario
 
     impedance(tmp_path, load_scenario(SCENARIOS / "arm_pose_step.yaml"), measure=False, laws=("KDHD",))
     row = next(ln for ln in (tmp_path / "modes.md").read_text().splitlines() if ln.startswith("| KDHD"))

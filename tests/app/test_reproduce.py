@@ -66,8 +66,8 @@ def test_extrapolated_table3_is_closer_to_a_finer_plant_than_todays(results):
     # within its own error estimate |m(h/2) - m(h)| of it.
     from kdhd_drake.app.readings import AS_WRITTEN
     from kdhd_drake.core.metrics import table3_metrics
+    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.run import simulate
-    from kdhd_drake.scenario.schema import with_changes
 
     today = {(r["comparison"], r["law"], r["t_ramp_s"]): r for r in _table(results / "table3.csv")}
     limit = {(r["comparison"], r["law"], r["t_ramp_s"]): r for r in _table(results / "table3_extrapolated.csv")}

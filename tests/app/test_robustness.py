@@ -10,9 +10,9 @@ from helpers import signals_digest, with_blocks
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
 from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.files import load_scenario, load_scenario_text
 from kdhd_drake.scenario.resolve import resolve as validate
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, load_scenario_text
 
 BASE = (SCENARIOS / "case_b.yaml").read_text()
 

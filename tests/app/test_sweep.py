@@ -9,8 +9,8 @@ from kdhd_drake.app.sweep import axis_values, pareto_front, points, read_table, 
 from kdhd_drake.app.tune import run_tuning, tune_spec_from_dict
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.metrics import total_effort
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 BASE = str(SCENARIOS / "case_b.yaml")
 

@@ -140,8 +140,8 @@ def test_the_command_draws_each_law_and_says_whether_the_scenarios_gains_are_pas
     from conftest import SCENARIOS
 
     from kdhd_drake.app.cli import main
+    from kdhd_drake.scenario.files import load_scenario, with_changes
     from kdhd_drake.scenario.resolve import resolve
-    from kdhd_drake.scenario.schema import load_scenario, with_changes
 
     assert main(["zwidth", str(SCENARIOS / "case_a.yaml"), "--out", str(tmp_path / "z"), "--b", "100", "--delays", "0", "1"]) == 0
     out = capsys.readouterr().out

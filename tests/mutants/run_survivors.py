@@ -8,9 +8,10 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 M = [
- ("1a R_WR as R diag R^T", "kdhd_drake/scenario/resolve.py", "R[:3, :3], R[3:, 3:] = R_WR, R_WP", "R[:3, :3], R[3:, 3:] = R_WR.T, R_WP",
+ ("1a R_WR as R diag R^T", "kdhd_drake/scenario/gains.py", 'R[:3, :3] = check_rotation_matrix(c.R_WR, "R_WR") if c.R_WR else np.eye(3)',
+  'R[:3, :3] = check_rotation_matrix(c.R_WR, "R_WR").T if c.R_WR else np.eye(3)',
   "tests/robots/test_arm.py -k 'turned'"),
- ("1b R_WP as R diag R^T", "kdhd_drake/scenario/resolve.py", "R[:3, :3], R[3:, 3:] = R_WR, R_WP", "R[:3, :3], R[3:, 3:] = R_WR, R_WP.T",
+ ("1b R_WP as R diag R^T", "kdhd_drake/scenario/gains.py", "        R[3:, 3:] = R_WP\n", "        R[3:, 3:] = R_WP.T\n",
   "tests/robots/test_arm.py -k 'turned'"),
  ("2 classic branch broken", "kdhd_drake/robots/serial.py", "J_bar = J.T @ damped_inverse(J @ J.T, s_min)",
   "J_bar = M_inv_c = np.linalg.inv(self.plant.CalcMassMatrix(self._at(q))) @ J.T @ damped_inverse(J @ np.linalg.inv(self.plant.CalcMassMatrix(self._at(q))) @ J.T, s_min)",
@@ -65,10 +66,10 @@ M = [
   "return min(energy - max(c, 0.0) * (s_wanted - s), max_J), s_wanted", "tests/systems/test_safe_changes.py -k pays_a_stiffening"),
  ("16 force integral scaled by Ts", "kdhd_drake/core/force_control.py", "return float(self.Ts**self.lam * (self._w[: len(h)] @ h))",
   "return float(self.Ts * (self._w[: len(h)] @ h))", "tests/systems/test_force.py -k weights_sum"),
- ("17 auto_mass ignores R_WR", "kdhd_drake/scenario/resolve.py",
+ ("17 auto_mass ignores R_WR", "kdhd_drake/scenario/gains.py",
   'R[:3, :3] = check_rotation_matrix(c.R_WR, "R_WR") if c.R_WR else np.eye(3)', "R[:3, :3] = np.eye(3)",
   "tests/robots/test_task_inertia.py -k auto_mass_gives"),
- ("18 modal HD at alpha 1/2", "kdhd_drake/scenario/resolve.py", "D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0, c.alpha)",
+ ("18 modal HD at alpha 1/2", "kdhd_drake/scenario/gains.py", "D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0, c.alpha)",
   "D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0)", "tests/robots/test_task_inertia.py -k any_order"),
  ("19 compiled yaw wrap without its negative branch", "native/src/laws.hpp", "      if (m < 0) m += two_pi;\n", "",
   "tests/systems/test_compiled_law.py -k wraps"),

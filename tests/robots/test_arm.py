@@ -12,9 +12,9 @@ from scipy.spatial.transform import Rotation
 
 from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
 from kdhd_drake.robots.panda_model import URDF_NAME, urdf_path, urdf_text
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 TS, N_GL = 0.005, 10
 W_GL = math.gamma(N_GL + 0.5) / (math.gamma(0.5) * math.gamma(N_GL + 1))  # W_1/2(10), closed form

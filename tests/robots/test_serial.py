@@ -12,8 +12,8 @@ from kdhd_drake.core.errors import ConfigError, WorkspaceError
 from kdhd_drake.core.fractional import gl_weight_sum
 from kdhd_drake.core.task_space import wrap_angle
 from kdhd_drake.robots.serial import Serial, SerialRobot
+from kdhd_drake.scenario.files import load_scenario
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario
 
 
 def _law(s, law, **changes):

@@ -18,9 +18,9 @@ from kdhd_drake.core.stewart_kinematics import (
     jacobian,
 )
 from kdhd_drake.robots.stewart import SDF_NAME, sdf_path, sdf_text
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 TS = 0.005
 W_GL = math.gamma(10.5) / (math.gamma(0.5) * math.gamma(11))  # W_1/2(10)

@@ -12,8 +12,8 @@ from helpers import require_module
 
 from kdhd_drake.app.frequency import measure_slowest_mode, rule_mode
 from kdhd_drake.core.task_inertia import principal_inertia, task_space_inertia
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 
 def test_the_pandas_lambda_is_pinocchios_at_five_configurations():

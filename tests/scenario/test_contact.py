@@ -11,9 +11,9 @@ from kdhd_drake.core.contact_metrics import contact_metrics, normal_force
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.fractional import gl_weight_sum
 from kdhd_drake.core.impedance import half_damping_from_psi
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 TOOL_STIFFNESS = 1e9  # the tool's default point stiffness
 

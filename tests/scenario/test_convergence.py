@@ -14,9 +14,9 @@ from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.extrapolation import observed_order, richardson_first_order
 from kdhd_drake.core.metrics import integral_absolute_error, total_effort
 from kdhd_drake.scenario import cases
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 
 def _first_second_of_case_a(h):

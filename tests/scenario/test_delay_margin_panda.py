@@ -9,9 +9,9 @@ import pytest
 from conftest import SCENARIOS
 
 from kdhd_drake.app.frequency import linear_loop, scenario_delay_margin
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 pytestmark = pytest.mark.slow
 

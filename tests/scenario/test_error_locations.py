@@ -6,8 +6,8 @@ import pytest
 from conftest import SCENARIOS
 
 from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.scenario.files import load_scenario_text
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import load_scenario_text
 
 
 def _line_of(text, needle):
@@ -77,7 +77,7 @@ def test_a_missing_model_says_not_found_what_is_accepted_and_what_ships():
 def test_a_value_set_by_a_change_is_not_pointed_at_in_the_file():
     # A sweep's or a script's with_changes: the file's line holds another value, so the error does
     # not point there; the keys the file still holds do.
-    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.scenario.files import with_changes
 
     s = load_scenario_text((SCENARIOS / "case_b.yaml").read_text(), source="b.yaml")
     with pytest.raises(ConfigError) as err:

@@ -14,9 +14,10 @@ from kdhd_drake.core.puu3_kinematics import jacobian
 from kdhd_drake.robots.puu3 import add_3puu, add_slider_sensors, set_platform_position
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.diagram import add_coulomb_friction
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import FrictionConfig, with_changes
+from kdhd_drake.scenario.schema import FrictionConfig
 from kdhd_drake.systems.wrench_source import WrenchSource, step_wrench
 
 ENCODER = {"sensors.resolution": [1e-6], "sensors.noise_sigma": [0.5e-6], "sensors.seed": 7}

@@ -12,9 +12,9 @@ import pytest
 
 from kdhd_drake.scenario import diagram
 from kdhd_drake.scenario.cases import shipped_scenario
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import with_changes
 from kdhd_drake.systems.impedance_controller import ImpedanceController
 
 HARDWARE = {"sensors.resolution": [1e-6], "sensors.noise_sigma": [0.5e-6], "sensors.seed": 3,

@@ -11,7 +11,7 @@ from conftest import SCENARIOS
 from kdhd_drake.app.cli import main
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.scenario import cases
-from kdhd_drake.scenario.schema import load_scenario, with_changes
+from kdhd_drake.scenario.files import load_scenario, with_changes
 
 # The paper's values, entered by hand from Sections 5.2-5.4 (k [N/m], F [N], Table 2 comparison, Ts, n).
 PAPER = {

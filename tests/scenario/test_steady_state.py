@@ -14,8 +14,8 @@ from helpers import static_displacement_by_hand as _expected
 
 from kdhd_drake.core.fractional import gl_weight_sum
 from kdhd_drake.core.impedance import half_damping_from_psi
+from kdhd_drake.scenario.files import load_scenario
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario
 
 
 def _with(scenario, law, force=None, gravity=False):
@@ -90,7 +90,7 @@ def _dc_closed_form(kind, alpha=0.5, Ts=0.005):
 @pytest.mark.parametrize("kind", list(DISCRETIZATIONS))
 @pytest.mark.parametrize("case", ["B", "C"])
 def test_kdhdc_restores_k_inverse_f_for_every_discretization(kind, case):
-    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.scenario.files import with_changes
 
     name, k_P, R, F = (("case_b.yaml", [2e4, 2e4, 1e3], np.eye(3), [100, 100, 100]) if case == "B" else
                        ("case_c.yaml", [1e3, 2e4, 2e4], np.array([[C45, C45, 0], [-C45, C45, 0], [0, 0, 1]]), [100, 0, 100]))
@@ -101,7 +101,7 @@ def test_kdhdc_restores_k_inverse_f_for_every_discretization(kind, case):
 
 @pytest.mark.parametrize("kind", ["gl_long", "oustaloup", "cfe_tustin"])
 def test_kdhd_is_stiffer_by_the_filters_own_dc_gain(kind):
-    from kdhd_drake.scenario.schema import with_changes
+    from kdhd_drake.scenario.files import with_changes
 
     s = with_changes(_with(load_scenario(SCENARIOS / "case_b.yaml"), "KDHD"), DISCRETIZATIONS[kind])
     sig = simulate(s)

@@ -5,8 +5,8 @@ import pytest
 from conftest import SCENARIOS
 
 from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.scenario.files import dump_scenario, load_scenario, load_scenario_text
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import dump_scenario, load_scenario, load_scenario_text
 
 # arm_pose_step.yaml as it was written before the variants (robot: serial beside its sections).
 OLD_ARM = """name: arm_pose_step_KDHD

@@ -12,8 +12,8 @@ from helpers import require_module
 
 from kdhd_drake.core.compiled import CompiledLaw
 from kdhd_drake.core.errors import ConfigError, WorkspaceError
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 pytest.importorskip("kdhd_drake_native", reason="the compiled laws are not built (make install builds them)")
 

@@ -15,9 +15,10 @@ from scipy.spatial.transform import Rotation
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.force_control import ForceLoop, fractional_integral_of_step, fractional_integral_weights
 from kdhd_drake.core.linear_analysis import controller_state_space, force_loop_on_wall
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import ForceSensorConfig, ObserverConfig, load_scenario, with_changes
+from kdhd_drake.scenario.schema import ForceSensorConfig, ObserverConfig
 
 
 @pytest.mark.parametrize("lam", [0.3, 0.5, 1.0])

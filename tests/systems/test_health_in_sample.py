@@ -17,9 +17,9 @@ from kdhd_drake.robots.panda_model import urdf_path
 from kdhd_drake.robots.serial import SerialRobot
 from kdhd_drake.robots.stewart import StewartRobot
 from kdhd_drake.scenario import diagram
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import load_scenario, with_changes
 
 needs_native = pytest.mark.skipif(not native_available(), reason="the compiled laws are not built")
 

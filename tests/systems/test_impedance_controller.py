@@ -10,7 +10,7 @@ from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.puu3_kinematics import Puu3Kinematics
 from kdhd_drake.scenario import cases
 from kdhd_drake.scenario.diagram import build_diagram
-from kdhd_drake.scenario.resolve import controller_gains as gains_of
+from kdhd_drake.scenario.gains import controller_gains as gains_of
 from kdhd_drake.scenario.run import simulate
 from kdhd_drake.systems.impedance_controller import ImpedanceController
 

@@ -10,9 +10,10 @@ from conftest import SCENARIOS
 
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.schedule import blend_gains, smooth_step
+from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
-from kdhd_drake.scenario.schema import GainChange, PassivityConfig, load_scenario, with_changes
+from kdhd_drake.scenario.schema import GainChange, PassivityConfig
 
 W = np.array([3.0, -2.0, 5.0])  # N, on the platform
 
