@@ -157,15 +157,14 @@ def run_controller(scenario, lcm_url: str = DEFAULT_LCM_URL, lockstep: bool = Fa
         log.samples += 1
         if progress and k % 200 == 0:
             print(f"controller: t = {k * Ts:.3f} s", flush=True)
-    # The last command may be lost like any other: answer the robot's repeats of the last status
-    # until it has gone quiet for a while.
-    quiet_until = time.perf_counter() + 0.3
-    while k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
-        times.clear()
-        bus.HandleSubscriptions(10)
+    def repeat_of_the_last():
         if times and sample_of(newest["utime"], utime0, Ts) == k_done:
             publish(again=True)
-            quiet_until = time.perf_counter() + 0.3
+            return True
+        return False
+
+    if k_done >= 0 and until_s is None:
+        answer_repeats_until_quiet(bus, times.clear, repeat_of_the_last)
     bus.close()
     sim.AdvanceTo(max(k_done, 0) * Ts + Ts + eps)  # so that the last sample is logged (a logger sees sample k at t_(k+1))
     log.wall_s, log.sim_s = time.perf_counter() - t_wall0, (k_done + 1) * Ts
@@ -234,6 +233,20 @@ def send_recovery(scenario, lcm_url: str = DEFAULT_LCM_URL, prefix: str | None =
 
 MAX_CLOCK_GAP_S = 1.0  # a robot clock that jumps further ahead between two statuses is a fault
 QUIET_S = 2.0  # once started, a robot that sends no status for this long has stopped
+LAST_REPEATS_S = 0.3  # after the last sample: how long the robot's silence must last before the program ends
+
+
+def answer_repeats_until_quiet(bus, clear, answered_a_repeat) -> None:
+    """The last command may be lost like any other: after the last sample, take statuses in
+    (``clear`` first, then the bus's handlers) and answer the robot's repeats of the last status
+    (``answered_a_repeat()``: True when it answered one) until none has come for LAST_REPEATS_S.
+    Both controller paths end so."""
+    quiet_until = time.perf_counter() + LAST_REPEATS_S
+    while time.perf_counter() < quiet_until:
+        clear()
+        bus.HandleSubscriptions(10)
+        if answered_a_repeat():
+            quiet_until = time.perf_counter() + LAST_REPEATS_S
 
 
 def max_gap_samples(Ts: float) -> int:
@@ -412,15 +425,8 @@ def _run_compiled(r, msgs, lcm_url, lockstep, out, prefix, gravity_by, status_ti
                     watch.see(data, k * Ts)
                 if until_s is not None and answerer.k_done * Ts >= until_s - 1e-9:
                     break
-        # The last command may be lost like any other: answer the robot's repeats of the last status
-        # until it has gone quiet for a while.
-        quiet_until = time.perf_counter() + 0.3
-        while answerer.k_done >= 0 and time.perf_counter() < quiet_until and until_s is None:
-            pending.clear()
-            bus.HandleSubscriptions(10)
-            for data in list(pending):
-                if answer(data) == native.REPEAT:
-                    quiet_until = time.perf_counter() + 0.3
+        if answerer.k_done >= 0 and until_s is None:
+            answer_repeats_until_quiet(bus, pending.clear, lambda: native.REPEAT in [answer(data) for data in list(pending)])
     except _Stop:
         pass
     bus.close()
