@@ -97,15 +97,16 @@ def at_measured_pose(scenario, q0):
     return with_changes(s, changes)
 
 
-def check_reference(r, max_speed: float) -> None:
-    """A reference that moves faster than ``max_speed`` between two samples (a step) is refused."""
-    n, Ts = r.n_samples, r.Ts
-    x = r.reference_samples()[0]
+def check_reference(r, x_d, max_speed: float) -> None:
+    """A reference (its samples ``x_d``, rows) that moves faster than ``max_speed`` between two
+    samples (a step) is refused."""
+    Ts = r.Ts
     task = r.law.kinematics.task
-    pos = x[:, 4:7] if task.full_pose else x[:, :3]
-    speed = np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1)) / Ts if n > 1 else 0.0
+    pos = x_d[:, 4:7] if task.full_pose else x_d[:, :3]
+    steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+    speed = np.max(steps) / Ts if len(steps) else 0.0
     if speed > max_speed:
-        k = int(np.argmax(np.linalg.norm(np.diff(pos, axis=0), axis=1)))
+        k = int(np.argmax(steps))
         raise ConfigError("trajectory", r.scenario.trajectory.kind, (
             f"a reference no faster than driver.max_reference_speed = {max_speed:g} m/s on a real arm: it moves "
             f"{speed:.3g} m/s at t = {k * Ts:.4f} s (a step: give it a ramp, trajectory.t_ramp)"))
@@ -178,10 +179,10 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
     q0 = np.array(robot.read_once().q, dtype=float)
     s = at_measured_pose(scenario, q0)
     r = resolve(s)
-    check_reference(r, driver.max_reference_speed)
+    reference, reference_dot = r.reference_samples()
+    check_reference(r, reference, driver.max_reference_speed)
     law = CompiledLaw(r.law)
     nq, Ts, n = 7, r.Ts, r.n_samples
-    reference, reference_dot = r.reference_samples()
     velocity = reference_dot is not None
     history, history_new = np.zeros(law.state_size), np.zeros(law.state_size)
     diag = np.zeros((n, law.diagnostics_size))

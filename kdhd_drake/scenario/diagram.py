@@ -374,7 +374,7 @@ def add_plant_side(builder, scenario, prefix: str = "", live_wrench=None, log_ef
     loggers = log_together(builder, logged, Ts, prefix + "plant_logs")
     if picked:
         state = loggers["state"]
-        loggers["q"] = LoggedPart(state.logger, np.arange(state.rows.start, state.rows.stop)[sensors.q_index])
+        loggers["q"] = LoggedPart(state.logger, state.rows.start + sensors.q_index)
     if contact is not None:
         loggers["contact"] = LogVectorOutput(contact.GetOutputPort("contact"), builder, Ts)
     force_W = _add_force_sensing(builder, r, handles, actuation.get_output_port(), contact, loggers, prefix)

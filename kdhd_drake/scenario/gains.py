@@ -80,7 +80,7 @@ def _modal_gains(g, c, task, Lambda_W) -> ImpedanceGains:
         R = principal_rotation(c, task if not isinstance(task, int) else _TaskSize(num_e))
         Lambda_W = R.T @ np.diag(_tuning_masses(c, task)) @ R
     D, HD = modal_damping(g.K, Lambda_W, zeta, psi or 0.0, c.alpha)
-    return dataclasses.replace(g, D=D, HD=HD if c.law != "KD" else np.zeros_like(HD))
+    return dataclasses.replace(g, D=D, HD=HD if g.terms.half_derivative else np.zeros_like(HD))
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ def _pose_gains(c, dc_gain) -> ImpedanceGains:
     for name in ("inertia_R", "d_R", "hd_R"):
         if getattr(c, name) and len(getattr(c, name)) != 3:
             raise ConfigError(name, getattr(c, name), "3 principal values, or nothing")
-    if not c.inertia_R and not (c.d_R and (c.hd_R or check_law(c.law) == "KD")):
+    if not c.inertia_R and not (c.d_R and (c.hd_R or not law_terms(c.law).half_derivative)):
         raise ConfigError("inertia_R", c.inertia_R, "3 inertias [kg m^2] of the rotational axes (the m of eqs. 17, 21, 22), "
                                                     "or explicit d_R and hd_R")
     k_R = [check_positive(k, f"k_R[{i}]") for i, k in enumerate(c.k_R)]

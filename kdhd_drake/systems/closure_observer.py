@@ -50,18 +50,20 @@ class ClosureObserver(LeafSystem):
 
     def _calc(self, context, output):
         measured = self._measured(context)
-        output.SetFromVector(np.full(5, np.nan) if measured is None else np.concatenate([measured[0], measured[1:]]))
+        if measured is None:
+            output.SetFromVector(np.full(5, np.nan))
+            return
+        x, closure, angle = measured
+        output.SetFromVector(np.concatenate([x, [closure, angle]]))
 
     def _check(self, context):  # (measured here, not through the output port: one call from Drake, not two)
         if self.muted:
             return EventStatus.Succeeded()
         t = context.get_time()
         measured = self._measured(context)
-        if measured is None:
+        if measured is None or not (math.isfinite(measured[1]) and math.isfinite(measured[2])):
             return self._fault(not_finite_words(t))
         _, closure, angle = measured
-        if not (math.isfinite(closure) and math.isfinite(angle)):
-            return self._fault(not_finite_words(t))
         if closure > self._max_closure:
             return self._fault(f"loop-closure error {closure:.3g} m at t = {t:.4f} s exceeds "
                                f"health.max_closure_m = {self._max_closure:g} m")

@@ -12,6 +12,7 @@ from ..core.compiled import CompiledLaw, check_implementation, compilable
 from ..core.control import ImpedanceControlLaw, check_delays
 from ..core.errors import SimulationHealthError, StartPoseWarning, WorkspaceError
 from ..core.hardware import ActuatorLimits, EncoderModel
+from ..core.health import Fault
 
 # The "diagnostics" output, in order: the poses (num_x each), the error and its derivatives
 # (num_e each), then num_q each.
@@ -148,8 +149,8 @@ class ImpedanceController(LeafSystem):
         self._use_q_dot = self._use_velocity or law.kinematics.needs_joint_velocity
         # The measurement: q (and q_dot) on ports of their own, or picked from the plant's state on
         # one port (plant_state_selection); the reference: x_d (and its twist) on ports, or sampled
-        # beforehand (reference_samples). Each port is one evaluation a sample (about 17 us from
-        # Python, whatever its size), so a scenario's own diagram takes both of the second kind.
+        # beforehand (reference_samples). Each port is one evaluation from Python a sample, so a
+        # scenario's own diagram takes both of the second kind (docs/performance.md: what it saves).
         self._state_port = None
         if plant_state_selection is None:
             self._q_port = self.DeclareVectorInputPort("q_measured", nq)
@@ -262,7 +263,9 @@ class ImpedanceController(LeafSystem):
         if diag is None:
             discrete_state.get_mutable_vector(self._history).SetFromVector(history.ravel())
         if self._health is not None and (diag is None or angle < 0.0):  # (compiled: Python only on a fault)
-            self._check_health(context, started, q, None if diag is None else angle, out if diag is None else None)
+            fault = Fault(*self._compiled.native.fault) if diag is not None else self._due_fault(started, q, out.x)
+            if fault is not None:
+                raise SimulationHealthError(f"at t = {context.get_time():.4f} s {self._health.words(fault)}")
         if self._orientation is not None:
             if diag is None:
                 angle = float(np.linalg.norm(e[self._orientation]))
@@ -301,24 +304,14 @@ class ImpedanceController(LeafSystem):
             discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
         return _SUCCEEDED
 
-    def _check_health(self, context, started, q, angle, out):
-        """The health check of this sample: the compiled call's verdict (``angle`` < 0: a fault),
-        or, after the Python law's step (``out``), the check itself when due."""
-        from ..core.health import Fault
-
-        if out is None:
-            if angle >= 0.0:
-                return
-            fault = Fault(*self._compiled.native.fault)
-        else:
-            if not started:
-                self._health_k = 0
-            due = self._health_k % self._health.every == 0
-            self._health_k += 1
-            fault = self._health.check(np.asarray(q, dtype=float), out.x) if due else None
-            if fault is None:
-                return
-        raise SimulationHealthError(f"at t = {context.get_time():.4f} s {self._health.words(fault)}")
+    def _due_fault(self, started, q, x):
+        """After the Python law's step: the robot's check of this sample where it is due (every
+        ``every`` samples from the first, as the compiled call counts them), else None."""
+        if not started:
+            self._health_k = 0
+        due = self._health_k % self._health.every == 0
+        self._health_k += 1
+        return self._health.check(np.asarray(q, dtype=float), x) if due else None
 
     def _apply_ready(self, context, state):
         """t_k + d: the effort of sample k reaches the plant."""

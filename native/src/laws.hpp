@@ -228,6 +228,12 @@ struct Fault {
   double value = 0.0;
 };
 
+// The smallest singular value of J (the damped inverses' switch, the serial arms' health check).
+inline double smallest_singular_value(const MatrixXd& J) {
+  Eigen::JacobiSVD<MatrixXd> svd(J);
+  return svd.singularValues()(svd.singularValues().size() - 1);
+}
+
 struct Kinematics {
   bool parallel = true;  // J_p with q_dot = J_p t (parallel), or J with t = J q_dot (serial)
   int num_q = 3;

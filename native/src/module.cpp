@@ -169,8 +169,7 @@ NB_MODULE(_laws, m) {
         if (!L.kin->forward(q.data(), x.data())) return std::numeric_limits<double>::quiet_NaN();
         MatrixXd J = L.J;
         L.kin->jacobian(q.data(), x.data(), J);
-        Eigen::JacobiSVD<MatrixXd> svd(J);
-        return svd.singularValues()(svd.singularValues().size() - 1);
+        return smallest_singular_value(J);
       })
       .def("set_health", [](Law& L, int every, const In& limits) {  // the health check in the call (0: off)
         L.health_every = every, L.health_limits = vec(limits), L.health_k = 0;

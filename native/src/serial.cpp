@@ -100,14 +100,13 @@ struct SerialArm : Kinematics {
     return true;
   }
 
-  // Serial.health_check: a joint at its limit (limits: the lower limits + margin, then the upper
+  // SerialRobot.health_check: a joint at its limit (limits: the lower limits + margin, then the upper
   // - margin, nq each), then J's smallest singular value below limits(2 nq).
   Fault health(const double* q, const double*, const MatrixXd& J, const VectorXd& limits) override {
     const int n = model.nv;
     for (int i = 0; i < n; ++i)
       if (q[i] <= limits(i) || q[i] >= limits(n + i)) return Fault{JOINT_LIMIT, i, q[i]};
-    Eigen::JacobiSVD<MatrixXd> svd(J);
-    const double s_min = svd.singularValues()(svd.singularValues().size() - 1);
+    const double s_min = smallest_singular_value(J);
     if (s_min < limits(2 * n)) return Fault{SINGULAR, -1, s_min};
     return {};
   }
@@ -116,8 +115,7 @@ struct SerialArm : Kinematics {
   void add_nullspace(const double* q, const MatrixXd& J, const double* q_dot, double* tau) override {
     if (nullspace == 0) return;
     const int n = model.nv;
-    Eigen::JacobiSVD<MatrixXd> svd(J);
-    const double s_min = svd.singularValues()(svd.singularValues().size() - 1);
+    const double s_min = smallest_singular_value(J);
     MatrixXd J_bar;
     if (nullspace == 1) {
       Map<const VectorXd> qv(q, n);
