@@ -10,6 +10,7 @@ import numpy as np
 
 from ..core.discretizations import make_filter
 from ..core.errors import ConfigError
+from ..core.impedance import LAWS
 from ..core.linear_analysis import closed_loop, controller_state_space, delay_margin, fit_sinusoid, ideal_impedance, mode_table
 from ..scenario.files import with_changes
 from ..scenario.resolve import resolve
@@ -154,7 +155,7 @@ def rule_mode(r, lam: float):
     one = dataclasses.replace(r.gains, K=np.array([[lam]]), D=np.array([[damping_from_zeta(lam, 1.0, zeta)]]),
                               HD=np.array([[half_damping_from_psi(lam, 1.0, psi, c.alpha)]]))
     loop = closed_loop(np.array([[1.0]]), controller_state_space(one, r.law.filter, 1), r.Ts, r.plant_step)
-    return loop.slowest_oscillating_mode()[:2]
+    return loop.slowest_mode(oscillating=True, min_hz=0.0)[:2]
 
 
 def measure_slowest_mode(scenario, displacement: float = 0.02, t_step: float = 0.5) -> dict:
@@ -168,7 +169,7 @@ def measure_slowest_mode(scenario, displacement: float = 0.02, t_step: float = 0
 
     r = resolve(scenario)
     loop, M_x = linear_loop(r.scenario)
-    wn, zeta, v = loop.slowest_oscillating_mode()
+    wn, zeta, v = loop.slowest_mode(oscillating=True, min_hz=0.0)
     u = np.real(v) / np.linalg.norm(np.real(v))
     F = M_x @ u
     F *= displacement / np.max(np.abs(np.linalg.solve(r.gains.K_effective, F)))
@@ -225,7 +226,7 @@ def first_translation(task) -> int:
 
 
 def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure: bool = True, amplitude_N: float = 2.0,
-              laws=("KD", "KDHD", "KDHDc"), axis: int | None = None) -> dict:
+              laws=None, axis: int | None = None) -> dict:
     """modes.csv/.md (eigenvalues, stability, damping of each mode), impedance.png and
     impedance.csv (the rendered impedance along the task coordinate ``axis``, by default x_W, with
     and without the inertia M s^2, against the ideal K + D s + HD s^alpha), impedance_measured.csv
@@ -236,8 +237,9 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
     import matplotlib.pyplot as plt
 
     from .backends import Progress
-    from .plotting import LAW_COLORS as colors  # (each law's colour, as in every figure)
+    from .plotting import law_colour  # (each law's colour, as in every figure)
 
+    laws = tuple(LAWS) if laws is None else tuple(laws)  # (every declared law)
     out = ensure_writable_dir(out)
     r0 = resolve(scenario)
     Ts, task = r0.Ts, r0.robot.kinematics.task
@@ -262,10 +264,10 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
         # The controller's part: Z - M_aa (j w)^2, against K + D s + HD s^alpha.
         ctrl = Z + M_x[a, a] * w**2
         ideal = ideal_impedance(g.K[a, a], g.D[a, a], g.HD[a, a] if g.terms.half_derivative else 0.0, g.alpha, w)
-        axes[0].loglog(w, np.abs(ctrl), color=colors.get(law), label=f"{law}: rendered (linear), Z - M s²")
-        axes[0].loglog(w, np.abs(ideal), "--", color=colors.get(law), lw=1, label=f"{law}: ideal K + D s + HD s^α")
-        axes[1].semilogx(w, np.degrees(np.angle(ctrl)), color=colors.get(law))
-        axes[1].semilogx(w, np.degrees(np.angle(ideal)), "--", color=colors.get(law), lw=1)
+        axes[0].loglog(w, np.abs(ctrl), color=law_colour(law), label=f"{law}: rendered (linear), Z - M s²")
+        axes[0].loglog(w, np.abs(ideal), "--", color=law_colour(law), lw=1, label=f"{law}: ideal K + D s + HD s^α")
+        axes[1].semilogx(w, np.degrees(np.angle(ctrl)), color=law_colour(law))
+        axes[1].semilogx(w, np.degrees(np.angle(ideal)), "--", color=law_colour(law), lw=1)
         curve_rows += [[law, wi, abs(zi), math.degrees(np.angle(zi)), abs(ci), math.degrees(np.angle(ci)), abs(ii),
                         math.degrees(np.angle(ii))] for wi, zi, ci, ii in zip(w, Z, ctrl, ideal)]
         modes = mode_table(loop)
@@ -286,8 +288,8 @@ def impedance(out, scenario, frequencies_hz=(0.5, 1.0, 2.0, 5.0, 10.0), measure:
                 z_rows.append([law, f, abs(zm), *phases_deg(zm, zp), abs(zp)])
                 bar.tick(f"{law} at {f:g} Hz: measured |Z| {abs(zm):.4g} N/m, linear {abs(zp):.4g} N/m")
                 cm = zm + M_x[a, a] * (2 * math.pi * f) ** 2
-                axes[0].loglog([2 * math.pi * f], [abs(cm)], "o", color=colors.get(law), ms=6, mfc="none")
-                axes[1].semilogx([2 * math.pi * f], [math.degrees(np.angle(cm))], "o", color=colors.get(law), ms=6,
+                axes[0].loglog([2 * math.pi * f], [abs(cm)], "o", color=law_colour(law), ms=6, mfc="none")
+                axes[1].semilogx([2 * math.pi * f], [math.degrees(np.angle(cm))], "o", color=law_colour(law), ms=6,
                                  mfc="none")
         results[law] = {"loop": loop, "M_x": M_x, "measured": measured, "delay_margin_s": margin}
     axes[0].set_ylabel(f"|Z - M s²| [N/m] ({name})")

@@ -8,10 +8,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..core.impedance import LAW_TERMS  # noqa: E402
+from ..core.impedance import LAWS, law_terms  # noqa: E402
 from .outputs import save_figure  # noqa: E402
 
-LAW_COLORS = {t.name: t.colour for t in LAW_TERMS}  # (each law's own, core.impedance.LAW_TERMS)
+
+def law_colour(law: str):
+    """The law's own colour (its declaration, core.impedance.LAW_TERMS), None for a label that is no law."""
+    return law_terms(law).colour if law in LAWS else None
 
 
 def _label(sig):
@@ -69,7 +72,7 @@ def plot_external_coordinates(runs, path, title="", relative=True):
         label, scale = _coordinate(j, ref)
         ax.plot(ref.t, ref_d[:, j] * scale, "k--", lw=1, label="reference $x_d$")
         for sig in runs:
-            ax.plot(sig.t, _displacement(sig, "x", x0)[:, j] * scale, color=LAW_COLORS.get(_label(sig)), lw=1.2,
+            ax.plot(sig.t, _displacement(sig, "x", x0)[:, j] * scale, color=law_colour(_label(sig)), lw=1.2,
                     label=_label(sig))
         ax.set_ylabel(label if relative else label.replace(" - start", ""))
         ax.grid(alpha=0.3)
@@ -82,7 +85,7 @@ def plot_actuation_forces(runs, path, title=""):
     fig, axes = plt.subplots(n, 1, figsize=(7.5, 2.35 * n), sharex=True)
     for j, ax in enumerate(axes):
         for sig in runs:
-            ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)), lw=1.0,
+            ax.step(sig.t, sig["tau"][:, j], where="post", color=law_colour(_label(sig)), lw=1.0,
                     label=_label(sig))
         ax.set_ylabel(_effort_label(j, runs[0]))
         ax.grid(alpha=0.3)
@@ -102,18 +105,18 @@ def plot_run(sig, path):
         if j < ne:
             label, scale = _coordinate(j, sig)
             ax.plot(sig.t, x_d[:, j] * scale, "k--", lw=1, label="reference")
-            ax.plot(sig.t, x[:, j] * scale, color=LAW_COLORS.get(_label(sig)), label=_label(sig))
+            ax.plot(sig.t, x[:, j] * scale, color=law_colour(_label(sig)), label=_label(sig))
             ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax = axes[j, 1]
         if j < nq:
-            ax.step(sig.t, sig["tau"][:, j], where="post", color=LAW_COLORS.get(_label(sig)))
+            ax.step(sig.t, sig["tau"][:, j], where="post", color=law_colour(_label(sig)))
             ax.set_ylabel(_effort_label(j, sig))
         ax.grid(alpha=0.3)
     if force:
         ax = axes[ne, 0]
         ax.plot(sig.t, sig["force"][:, 1], "k--", lw=1, label="setpoint")
-        ax.plot(sig.t, sig["force"][:, 0], color=LAW_COLORS.get(_label(sig)), label="measured")
+        ax.plot(sig.t, sig["force"][:, 0], color=law_colour(_label(sig)), label="measured")
         ax.set_ylabel("force along\nthe direction [N]")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)

@@ -16,7 +16,7 @@ from ..core.zwidth import SampledAxis, frequency_grid, z_width
 from ..scenario.files import with_changes
 from ..scenario.resolve import resolve
 from .outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
-from .plotting import LAW_COLORS
+from .plotting import law_colour
 
 
 def scenario_axis(r, law: str, axis: int, omega) -> tuple[SampledAxis, float, float, float]:
@@ -59,10 +59,10 @@ def zwidth(out, scenario, b: float, delays=(0, 1, 2), axis: int = 0, K_max: floa
                 rows += [[law, d, free, *row] for row in region.tolist()]
                 ok = np.isfinite(region[:, 1])
                 a = axes[i, j]
-                a.fill_between(region[ok, 0], region[ok, 1], region[ok, 2], color=LAW_COLORS[law], alpha=0.25, lw=0)
-                a.plot(region[ok, 0], region[ok, 2], color=LAW_COLORS[law], lw=1.2, label=f"{law}: passive")
-                a.plot(region[ok, 0], region[ok, 1], color=LAW_COLORS[law], lw=0.8, ls=":")
-                a.plot([K], [D if free == "D" else HD], "o", color=LAW_COLORS[law], mfc="none", ms=7)
+                a.fill_between(region[ok, 0], region[ok, 1], region[ok, 2], color=law_colour(law), alpha=0.25, lw=0)
+                a.plot(region[ok, 0], region[ok, 2], color=law_colour(law), lw=1.2, label=f"{law}: passive")
+                a.plot(region[ok, 0], region[ok, 1], color=law_colour(law), lw=0.8, ls=":")
+                a.plot([K], [D if free == "D" else HD], "o", color=law_colour(law), mfc="none", ms=7)
     name = task.error_components[axis]
     for j, d in enumerate(delays):
         axes[0, j].set_title(f"{d} cycle{'s' if d != 1 else ''} of delay ({d * r0.Ts * 1e3:g} ms)", fontsize=10)
@@ -131,9 +131,9 @@ def zwidth_chart(path, b: float, Ts: float, orders=(0.3, 0.5, 0.7, 1.0, 1.5), de
                 rows += [[Ts, alpha, law, d, *row] for row in region.tolist()]
                 ok = np.isfinite(region[:, 1])
                 a = axes[i, j]
-                a.fill_between(region[ok, 0], np.maximum(region[ok, 1], 0.0), region[ok, 2], color=LAW_COLORS[law], alpha=0.2, lw=0)
-                a.plot(region[ok, 0], region[ok, 2], color=LAW_COLORS[law], lw=1.1, label=law if (i, j) == (0, 0) else None)
-                a.plot([K0], [D0], "o", color=LAW_COLORS[law], mfc="none", ms=6)
+                a.fill_between(region[ok, 0], np.maximum(region[ok, 1], 0.0), region[ok, 2], color=law_colour(law), alpha=0.2, lw=0)
+                a.plot(region[ok, 0], region[ok, 2], color=law_colour(law), lw=1.1, label=law if (i, j) == (0, 0) else None)
+                a.plot([K0], [D0], "o", color=law_colour(law), mfc="none", ms=6)
                 a.set_ylim(0.0, 1.3 * b)
                 a.grid(alpha=0.3)
                 if i == 0:

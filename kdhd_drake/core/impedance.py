@@ -22,12 +22,14 @@ from .linalg import solve
 class LawTerms:
     """A law's one declaration, which the rest reads: its name, whether it has the fractional term
     HD e^(alpha) (eq. 10), whether its stiffness is compensated, K - H(1) HD in place of K, so that
-    its static stiffness stays K (eq. 24), and its colour in every figure."""
+    its static stiffness stays K (eq. 24), its colour in every figure, and whether it has the
+    integer damping D e^(1) (the paper's three do; a K + HD law, PD^alpha, does not: its D is 0)."""
 
     name: str
     half_derivative: bool
     compensated: bool
     colour: str
+    damping: bool = True
 
     @property
     def static_stiffness_adds_hd(self) -> bool:
@@ -35,10 +37,32 @@ class LawTerms:
         return self.half_derivative and not self.compensated
 
 
-LAW_TERMS = (LawTerms("KD", False, False, "tab:blue"),  # eq. 6
+# The laws, in their order (the interactive slider's codes): lists, so that a law declared later
+# (declare_law) is seen by every module that imported them.
+LAW_TERMS = [LawTerms("KD", False, False, "tab:blue"),  # eq. 6
              LawTerms("KDHD", True, False, "tab:purple"),  # eq. 10
-             LawTerms("KDHDc", True, True, "goldenrod"))  # eq. 24
-LAWS = tuple(t.name for t in LAW_TERMS)
+             LawTerms("KDHDc", True, True, "goldenrod")]  # eq. 24
+LAWS = [t.name for t in LAW_TERMS]
+
+
+def declare_law(terms: LawTerms) -> LawTerms:
+    """Add a law from its declaration alone: the Python and compiled laws, the gains, the tuning, the
+    linear analysis, the Z-width and the figures then take ``controller.law: NAME`` (docs/robots.md)."""
+    if not isinstance(terms, LawTerms):
+        raise ConfigError("law", terms, "a LawTerms declaration")
+    if terms.name in LAWS:
+        raise ConfigError("law", terms.name, f"a name not declared already ({', '.join(LAWS)})")
+    LAW_TERMS.append(terms)
+    LAWS.append(terms.name)
+    return terms
+
+
+def withdraw_law(name: str) -> None:
+    """Take back a law :func:`declare_law` added (the paper's three stay)."""
+    if name in ("KD", "KDHD", "KDHDc") or name not in LAWS:
+        raise ConfigError("law", name, "a law added with declare_law")
+    del LAW_TERMS[LAWS.index(name)]
+    LAWS.remove(name)
 
 
 def law_terms(law: str) -> LawTerms:
@@ -241,6 +265,8 @@ def make_gains(law: str, k_P, R_WP=None, *, mass: float = 5.0, comparison: str |
     hd_P = np.array([check_positive(v, f"hd_P[{i}]", allow_zero=True) for i, v in enumerate(hd_P)])
     if not terms.half_derivative:
         hd_P = np.zeros(dim)
+    if not terms.damping:
+        d_P = np.zeros(dim)
     K = check_spd(principal_to_world(k_P, R_WP, "k"), "K")
     D = principal_to_world(d_P, R_WP, "d")
     HD = principal_to_world(hd_P, R_WP, "hd")

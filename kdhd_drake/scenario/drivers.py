@@ -94,11 +94,52 @@ class LibfrankaDriver:
 
 
 # Every driver variant, declared once here: the scenario's union, the bus's message sets (keyed by
-# these classes, app.bus.messages) and the command line's --messages choices come from these.
-BUS_DRIVERS = (IiwaDriver, PandaDriver)  # kdhd-drake robot / controller
-DRIVER_VARIANTS = BUS_DRIVERS + (LibfrankaDriver,)
-DriverVariant = Union[DRIVER_VARIANTS]
+# these classes, app.bus.messages) and the command line's --messages choices come from these. Lists
+# and a dict, so that a driver declared later (declare_driver) is seen by every module that imported them.
+BUS_DRIVERS = [IiwaDriver, PandaDriver]  # kdhd-drake robot / controller
+DRIVER_VARIANTS = BUS_DRIVERS + [LibfrankaDriver]
+DriverVariant = Union[tuple(DRIVER_VARIANTS)]
 DRIVERS = {d.messages: d for d in BUS_DRIVERS}  # by the command line's --messages
+
+
+def _retype_scenario_driver():
+    """The scenario's ``driver`` field typed by the variants now declared (Drake's YAML reads it)."""
+    global DriverVariant
+    from typing import Optional
+
+    from .schema import Scenario
+
+    DriverVariant = Union[tuple(DRIVER_VARIANTS)]
+    Scenario.__dataclass_fields__["driver"].type = Scenario.__annotations__["driver"] = Optional[DriverVariant]
+
+
+def declare_driver(driver: type) -> type:
+    """Add a bus driver from its class alone (a :class:`BusDriver` dataclass with its ``messages``
+    name): the scenario's ``driver: !Name {...}``, --messages NAME and bus_setup then take it; its
+    message set is app.bus.messages.declare_message_set's (docs/robots.md)."""
+    from ..core.errors import ConfigError
+
+    if not (isinstance(driver, type) and issubclass(driver, BusDriver) and isinstance(getattr(driver, "messages", None), str)):
+        raise ConfigError("driver", driver, "a BusDriver dataclass with a `messages` name")
+    if driver in DRIVER_VARIANTS or driver.messages in DRIVERS:
+        raise ConfigError("driver", driver.__name__, f"a driver and a --messages name not declared already ({', '.join(DRIVERS)})")
+    BUS_DRIVERS.append(driver)
+    DRIVER_VARIANTS.append(driver)
+    DRIVERS[driver.messages] = driver
+    _retype_scenario_driver()
+    return driver
+
+
+def withdraw_driver(driver: type) -> None:
+    """Take back a driver :func:`declare_driver` added (the shipped ones stay)."""
+    from ..core.errors import ConfigError
+
+    if driver in (IiwaDriver, PandaDriver, LibfrankaDriver) or driver not in BUS_DRIVERS:
+        raise ConfigError("driver", getattr(driver, "__name__", driver), "a driver added with declare_driver")
+    BUS_DRIVERS.remove(driver)
+    DRIVER_VARIANTS.remove(driver)
+    del DRIVERS[driver.messages]
+    _retype_scenario_driver()
 
 
 def tags(drivers) -> str:

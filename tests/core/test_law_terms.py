@@ -30,9 +30,10 @@ def test_each_declared_law_is_the_papers_equation(law):
 
 
 def test_the_laws_and_their_colours_are_read_from_the_declarations():
-    from kdhd_drake.app.plotting import LAW_COLORS
+    from kdhd_drake.app.plotting import law_colour
 
-    assert LAWS == ("KD", "KDHD", "KDHDc") == tuple(t.name for t in LAW_TERMS)
-    assert LAW_COLORS == {t.name: t.colour for t in LAW_TERMS} and len(set(LAW_COLORS.values())) == len(LAWS)
+    assert LAWS == ["KD", "KDHD", "KDHDc"] == [t.name for t in LAW_TERMS]
+    colours = [law_colour(law) for law in LAWS]
+    assert colours == [t.colour for t in LAW_TERMS] and len(set(colours)) == len(LAWS) and law_colour("measured") is None
     with pytest.raises(ConfigError, match="law"):
         law_terms("KDD")

@@ -268,6 +268,14 @@ def compiled_layout(msgs, nq: int) -> dict:
 MESSAGES = {IiwaDriver: IiwaMessages, PandaDriver: PandaMessages}  # the message set of each bus driver (scenario.drivers)
 
 
+def declare_message_set(driver: type, messages: type) -> None:
+    """The message set a driver declared with scenario.drivers.declare_driver speaks: a class with
+    :class:`IiwaMessages`' methods (often a subclass of one of the two, with its own ``name``)."""
+    if driver not in BUS_DRIVERS:
+        raise ConfigError("driver", getattr(driver, "__name__", driver), f"a declared bus driver ({tags(BUS_DRIVERS)})")
+    MESSAGES[driver] = messages
+
+
 def scenario_driver(r):
     """The driver of the resolved scenario ``r``: its own, or by default its robot's
     (``Robot.default_driver``: the Panda's for the Panda model, the iiwa's for every other robot)."""
