@@ -59,7 +59,7 @@ def main(argv=None):
             s = with_changes(shipped_scenario("arm_pose_step"), {**SOFT, "controller.law": law, **tuning})
             r = resolve(s)
             loop, L = linear_loop(r)
-            wn, zeta, _ = loop.slowest_oscillating_mode()
+            wn, zeta, _ = loop.slowest_mode(oscillating=True, min_hz=0.0)
             mode = f"{wn / (2 * np.pi):.2f} Hz, ζ {zeta:.2f}"
             fit = measure_slowest_mode(s)["zeta_fit"] if max(abs(loop.eigenvalues())) < 1 else None
             c = r.scenario.controller

@@ -10,7 +10,6 @@ import numpy as np
 
 from ..core.contact_metrics import contact_metrics
 from ..core.extrapolation import extrapolate_metrics
-from ..core.linear_analysis import mode_table
 from ..core.metrics import integral_absolute_error, max_abs, settling_time, table3_metrics, total_effort
 from ..scenario.files import dump_scenario, load_scenario
 from ..scenario.resolve import refined
@@ -38,6 +37,31 @@ def _split_by_unit(sig, values, scale: float = 1e3) -> tuple[list, list]:
 
 def _rotational(sig) -> np.ndarray:
     return np.array([u == "rad" for _, u in sig.spec["e"]])
+
+
+def error_metrics(t, e, rotational) -> tuple[dict, dict]:
+    """({mm}, {mrad}) metrics of the error signal ``e`` (rows: samples): the largest |e| and the IAE of
+    each coordinate and the IAE's total, the translations' in mm (``e_max_mm``, ``iae_mm_s``,
+    ``iae_total_mm_s``), the rotational coordinates' in mrad (the same names with ``mrad``; {} when
+    there are none): never a list that mixes the two."""
+    rotational = np.asarray(rotational, dtype=bool)
+    peak, iae = max_abs(e), integral_absolute_error(t, e)
+
+    def part(mask):
+        return (peak[mask] * 1e3).tolist(), (iae[mask] * 1e3).tolist(), float(np.sum(iae[mask])) * 1e3
+
+    mm = dict(zip(("e_max_mm", "iae_mm_s", "iae_total_mm_s"), part(~rotational)))
+    if not np.any(rotational):
+        return mm, {}
+    return mm, dict(zip(("e_max_mrad", "iae_mrad_s", "iae_total_mrad_s"), part(rotational)))
+
+
+def coordinate_names(rotational, names) -> dict:
+    """The task coordinates behind the ``_mm`` lists (``coordinates_mm``) and the ``_mrad`` ones."""
+    out = {"coordinates_mm": [n for n, r in zip(names, rotational) if not r]}
+    if np.any(rotational):
+        out["coordinates_mrad"] = [n for n, r in zip(names, rotational) if r]
+    return out
 
 
 def effort_peaks(tau, units) -> dict:
@@ -102,8 +126,6 @@ def run_metrics(sig) -> dict:
     s = sig.scenario
     e = sig["e"]
     final_disp, expected = steady_state_displacement(sig)
-    iae = integral_absolute_error(sig.t, e)
-    rotational = _rotational(sig)
     out = {
         "scenario": s.name,
         "law": s.controller.law,
@@ -111,26 +133,22 @@ def run_metrics(sig) -> dict:
         "E_tot_N2s": total_effort(sig.t, sig["tau"]),
     }
     out.update(effort_peaks(sig["tau"], [u for _, u in sig.spec["tau"]]))
-    parts = {name: _split_by_unit(sig, v) for name, v in
-             (("e_max", max_abs(e)), ("iae", iae), ("final", final_disp), ("expected", expected))}
-    out.update(e_max_mm=parts["e_max"][0], iae_mm_s=parts["iae"][0], iae_total_mm_s=float(np.sum(iae[~rotational])) * 1e3,
-               final_displacement_mm=parts["final"][0], static_displacement_expected_mm=parts["expected"][0])
-    if np.any(rotational):
-        out.update(e_max_mrad=parts["e_max"][1], iae_mrad_s=parts["iae"][1], iae_total_mrad_s=float(np.sum(iae[rotational])) * 1e3,
-                   final_rotation_mrad=parts["final"][1], static_rotation_expected_mrad=parts["expected"][1])
-    names = list(sig.resolved.robot.kinematics.task.error_components)
-    out["coordinates_mm"] = [n for n, r in zip(names, rotational) if not r]
-    if np.any(rotational):
-        out["coordinates_mrad"] = [n for n, r in zip(names, rotational) if r]
+    rotational = _rotational(sig)
+    mm, mrad = error_metrics(sig.t, e, rotational)
+    final, expected = _split_by_unit(sig, final_disp), _split_by_unit(sig, expected)
+    out.update(mm, final_displacement_mm=final[0], static_displacement_expected_mm=expected[0])
+    if mrad:
+        out.update(mrad, final_rotation_mrad=final[1], static_rotation_expected_mrad=expected[1])
+    out.update(coordinate_names(rotational, sig.resolved.robot.kinematics.task.error_components))
     if s.force is not None:  # force tracking: the force against its setpoint along its direction
         out["force_tracking"] = force_tracking_metrics(sig, out["coordinates_mm"])
     out.update(sig.resolved.robot.run_metrics(sig))
     loop = linear_loop(sig.resolved, sig.start_inertia) if sig.start_inertia is not None else None
     if loop is not None:  # the sampled loop linearised at the start pose: < 1 is stable there
         out["closed_loop_max_abs_z"] = float(np.max(np.abs(loop[0].eigenvalues())))
-        slowest = min((m for m in mode_table(loop[0]) if m[1] > 0.01), key=lambda m: m[1], default=None)
+        slowest = loop[0].slowest_mode()
         if slowest is not None:  # (its frequency [Hz] and damping ratio)
-            out["closed_loop_slowest_mode_hz"], out["closed_loop_slowest_mode_damping_ratio"] = slowest[1], slowest[2]
+            out["closed_loop_slowest_mode_hz"], out["closed_loop_slowest_mode_damping_ratio"] = slowest[0] / (2 * math.pi), slowest[1]
         margin = scenario_delay_margin(sig.resolved, loop[1])  # (the largest delay it stays stable under; null: none found)
         out["closed_loop_delay_margin_ms"] = None if math.isinf(margin) else margin * 1e3
     ti = sig.resolved.tuning_inertia

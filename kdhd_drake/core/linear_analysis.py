@@ -95,13 +95,20 @@ class ClosedLoop:
             out.append((z, abs(z), wn, zeta))
         return out
 
-    def slowest_oscillating_mode(self):
+    def slowest_mode(self, oscillating: bool = False, min_hz: float = 0.01):
         """(natural frequency [rad/s], damping ratio, the position part of its eigenvector) of the
-        complex mode of the smallest natural frequency, s = ln(z)/Ts."""
+        mode of the smallest natural frequency above ``min_hz``, s = ln(z)/Ts: any mode (a real one
+        has damping ratio 1), or with ``oscillating`` a complex pair's; None if there is none."""
         z, V = np.linalg.eig(self.A)
-        i = min((i for i in range(len(z)) if z[i].imag > 1e-9), key=lambda i: abs(np.log(z[i])))
-        s = np.log(z[i]) / self.Ts
-        return abs(s), -s.real / abs(s), V[:self.dim, i]
+        best = None
+        for i in range(len(z)):
+            if abs(z[i]) < 1e-9 or (z[i].imag <= 1e-9 if oscillating else z[i].imag < -1e-12):
+                continue  # (a pair once; no deadbeat history state)
+            s = np.log(z[i]) / self.Ts
+            wn = abs(s)
+            if wn / (2 * math.pi) > min_hz and (best is None or wn < best[0]):
+                best = (wn, -s.real / wn, V[:self.dim, i])
+        return best
 
     def response(self, omega) -> np.ndarray:
         """G(e^{j w Ts}) = X/F (dim x dim) at each angular frequency [rad/s]."""

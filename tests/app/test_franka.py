@@ -139,13 +139,12 @@ def test_the_same_scenario_in_our_drake_plant_agrees_with_franka_sims_logged_mot
     0.15 kg m^2, 6.7 mrad/s) becomes through the loop's slowest mode, 6.7e-3 / (2 pi f) (on the RMS,
     decaying over about a period of it within the 10 s: times sqrt(1 / (10 s f)))."""
     from kdhd_drake.app.frequency import linear_loop
-    from kdhd_drake.core.linear_analysis import mode_table
     from kdhd_drake.scenario.run import simulate
 
     log, sig, _ = ten_seconds
     base = with_changes(load_scenario(SCENARIO), {"duration": 10.0, "gravity": False, "actuators.slew_rate_limit": [999.999]})
     runs = {d: simulate(with_changes(base, {"controller.actuation_delay_samples": d})) for d in (0, 2)}
-    f_slowest = min(m[1] for m in mode_table(linear_loop(base)[0]) if m[1] > 0.01)
+    f_slowest = linear_loop(base)[0].slowest_mode()[0] / (2 * np.pi)
     per_lost = 1e-3 / 0.15 / (2 * np.pi * f_slowest)
     for prefix in ("q_", "e_"):
         cols = [c for c in sig.dtype.names if c.startswith(prefix)]

@@ -449,12 +449,14 @@ def _write_controller_outputs(out, r, signals, summary):
 
     out = ensure_writable_dir(out)
     write_signals_csv(out / "signals.csv", r, signals)
-    from ...core.metrics import integral_absolute_error, total_effort
-    from ..runner import effort_peaks
+    from ...core.metrics import total_effort
+    from ..runner import coordinate_names, effort_peaks, error_metrics
 
-    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law,
-               **effort_peaks(signals["tau"], [u for _, u in r.robot.signal_spec()["tau"]]),
-               "E_tot_N2s": total_effort(signals["t"], signals["tau"]),
-               "iae": (integral_absolute_error(signals["t"], signals["e"]) * 1e3).tolist(), "bus": summary}
+    spec = r.robot.signal_spec()
+    rotational = [u == "rad" for _, u in spec["e"]]  # (the metrics of run's metrics.json, by unit)
+    mm, mrad = error_metrics(signals["t"], signals["e"], rotational)
+    metrics = {"scenario": r.scenario.name, "law": r.scenario.controller.law, **effort_peaks(signals["tau"], [u for _, u in spec["tau"]]),
+               "E_tot_N2s": total_effort(signals["t"], signals["tau"]), **mm, **mrad,
+               **coordinate_names(rotational, r.robot.kinematics.task.error_components), "bus": summary}
     write_json(out / "metrics.json", metrics)
 
