@@ -14,17 +14,6 @@ DRAKE_CONFIG_DOCS = {
 }
 
 
-def _type_name(tp) -> str:
-    origin = typing.get_origin(tp)
-    if origin is list:
-        (arg,) = typing.get_args(tp) or (typing.Any,)
-        return f"list[{_type_name(arg)}]"
-    if origin is typing.Union:
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        return " | ".join(_type_name(a) for a in args) + " | null"
-    return getattr(tp, "__name__", str(tp))
-
-
 def _default(f) -> str:
     if f.default is not dataclasses.MISSING:
         return repr(f.default)
@@ -44,6 +33,7 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
     and unit as each field declares them (:func:`~kdhd_drake.core.fields.documented`)."""
     from ..core.fields import field_doc, variants_of
     from ..scenario.schema import Scenario
+    from ..scenario.yaml_check import type_name
 
     cls = cls or Scenario
     hints = typing.get_type_hints(cls)
@@ -61,7 +51,7 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
             rows.append((key, name, "(Drake's config)", "", f"Drake's [`{name}`]({DRAKE_CONFIG_DOCS[name]}): {doc}".strip()))
             default = f.default_factory()
             for g in type(default).__fields__:
-                rows.append((f"{key}.{g.name}", _type_name(g.type), repr(getattr(default, g.name)), "",
+                rows.append((f"{key}.{g.name}", type_name(g.type, words=False), repr(getattr(default, g.name)), "",
                              f"see [`{name}`]({DRAKE_CONFIG_DOCS[name]})"))
             continue
         variants = variants_of(tp)
@@ -72,7 +62,7 @@ def scenario_keys(cls=None, prefix: str = "") -> list[tuple]:
             for v in variants:
                 rows += [(k, t, d, u, f"`!{v.__name__}`: {w}") for k, t, d, u, w in scenario_keys(v, f"{key}.")]
             continue
-        rows.append((key, _type_name(tp), _default(f), unit, doc))
+        rows.append((key, type_name(tp, words=False), _default(f), unit, doc))
         if dataclasses.is_dataclass(inner):
             rows += scenario_keys(inner, f"{key}[i]." if typing.get_origin(tp) is list else f"{key}.")
     return rows

@@ -50,14 +50,19 @@ def _fields_of(cls):
     return None
 
 
-def _type_name(tp) -> str:
+def type_name(tp, words: bool = True) -> str:
+    """A field's type as users are shown it: in a message's words (``a list of numbers``, ``number or
+    ... (or null)``), or with ``words`` false in the reference's notation (``list[float]``,
+    ``float | null``: docs/reference.md)."""
     origin = typing.get_origin(tp)
     if origin is list:
         (arg,) = typing.get_args(tp) or (typing.Any,)
-        return f"a list of {_type_name(arg)}s"
+        return f"a list of {type_name(arg)}s" if words else f"list[{type_name(arg, False)}]"
     if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        return " or ".join(_type_name(a) for a in args) + " (or null)"
+        names = [type_name(a, words) for a in typing.get_args(tp) if a is not type(None)]
+        return " or ".join(names) + " (or null)" if words else " | ".join(names) + " | null"
+    if not words:
+        return getattr(tp, "__name__", str(tp))
     return {float: "number", int: "whole number", bool: "boolean (true or false)", str: "string"}.get(
         tp, f"mapping of {getattr(tp, '__name__', tp)}" if _fields_of(tp) is not None else str(tp))
 
@@ -103,7 +108,7 @@ class _Checker:
         if origin is list:
             (arg,) = typing.get_args(tp) or (typing.Any,)
             if not isinstance(node, yaml.SequenceNode):
-                return self.fail(node, key, self.value(node), _type_name(tp))
+                return self.fail(node, key, self.value(node), type_name(tp))
             for i, item in enumerate(node.value):
                 self.check(item, arg, f"{key}[{i}]")
             return
@@ -120,7 +125,7 @@ class _Checker:
 
     def check_scalar(self, node, tp, key):
         if not isinstance(node, yaml.ScalarNode):
-            return self.fail(node, key, self.value(node), f"a {_type_name(tp)}")
+            return self.fail(node, key, self.value(node), f"a {type_name(tp)}")
         v = _scalar(node)
         if tp is str:
             if v is None or isinstance(v, (list, dict)):
@@ -131,7 +136,7 @@ class _Checker:
                 self.fail(node, key, v, "true or false")
             return
         if isinstance(v, bool) or v is None:
-            return self.fail(node, key, v, f"a {_type_name(tp)}")
+            return self.fail(node, key, v, f"a {type_name(tp)}")
         if tp is int:
             if isinstance(v, int) or (isinstance(v, float) and v.is_integer()) or self._int_text(v):
                 return
