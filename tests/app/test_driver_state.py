@@ -122,8 +122,10 @@ def test_an_error_recovery_starts_the_window_afresh_and_a_second_fault_is_a_seco
     k1 = _cycles(s, 0, 200, every=3)
     assert k1 == 99
     _cycles(s, 100, 50, every=1)  # (in the reflex: refused)
+    s.last_taken = (0.5, [1.0] * 7)  # (the FCI's rate is from the last command taken ...)
     s.ask_recovery()
     assert s.recover() and not s.in_reflex and s.success_rate() == 0.0 and len(s.recent) == 0
+    assert s.last_taken is None  # (... and a new motion's first command has none)
     assert _cycles(s, 150, 300, every=1) is None and s.success_rate() == 1.0
     k2 = _cycles(s, 450, 300, every=3)
     assert k2 is not None and s.in_reflex

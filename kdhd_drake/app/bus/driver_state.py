@@ -41,6 +41,7 @@ class DriverState:
         self.in_reflex = False
         self.recovery_asked = False
         self.last_valid_cycle = -1
+        self.last_taken = None  # (t, torque) of the last command taken: the FCI's rate is from it (None: a motion's first)
 
     @property
     def mode(self) -> str:
@@ -95,4 +96,5 @@ class DriverState:
         self.in_reflex = self.recovery_asked = False
         self.recent.clear()
         self.consecutive_lost = 0
+        self.last_taken = None  # (a new motion: its first command has no rate)
         return True
