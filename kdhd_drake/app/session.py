@@ -202,7 +202,7 @@ class Session:
             cctx = ctrl.GetMyContextFromRoot(self.ctx)
             current = (ctrl.GetOutputPort("diagnostics").Eval(cctx), ctrl.GetOutputPort("actuation").Eval(cctx))
         out = controller_signals(logs, self.r.law.kinematics, current)
-        out["plant_state"] = logs["state"].data().T[:len(out["t"])]
+        out["plant_state"] = np.array(logs["state"].data()).T[:len(out["t"])]  # (a copy: diagram.controller_signals)
         return out
 
     def now(self) -> dict:

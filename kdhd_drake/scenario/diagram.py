@@ -19,6 +19,7 @@ from ..robots.base import RobotHandles
 from ..systems.contact_sensor import ContactSensor
 from ..systems.impedance_controller import DIAGNOSTICS, JOINT_DIAGNOSTICS, ImpedanceController, diagnostics_layout
 from ..systems.wrench_source import WrenchSource, step_wrench
+from .drivers import driver_or_default, gravity_by
 from .resolve import ResolvedScenario, resolve
 
 
@@ -49,10 +50,10 @@ class _PartLog:
         self._log, self._rows = log, rows
 
     def data(self):
-        return self._log.data()[self._rows]
+        return np.array(self._log.data()[self._rows])  # (a copy: see controller_signals)
 
     def sample_times(self):
-        return self._log.sample_times()
+        return np.array(self._log.sample_times())
 
     def num_samples(self):
         return self._log.num_samples()
@@ -160,8 +161,10 @@ def add_scenario(builder: DiagramBuilder, scenario, prefix: str = "", meshcat=No
     # The plant half and the controller half, the same as the bus's two programs, wired once here.
     # (the robot's checks of what the controller computes in its sample; the plant's observer the rest)
     plant_side = add_plant_side(builder, r, prefix, live_wrench, log_effort=False, controller_checks=True)
+    # (gravity: where the scenario's driver says the robot adds it, a delay or a limit acts on the command alone)
+    robot_gravity = s.gravity and gravity_by(driver_or_default(s.driver, r.robot.default_driver)) == "robot"
     ctrl_side = add_controller_side(builder, r, plant_side.q_port, plant_side.q_dot_port, prefix, live_gains, checks_health=True,
-                                    reference=live_wrench is None, log_q=False)
+                                    reference=live_wrench is None, log_q=False, robot_gravity=robot_gravity)
     if s.passivity is not None:  # the passivity observer (and controller) on the controller's port
         from ..systems.passivity_monitor import PassivityMonitor
 
@@ -222,10 +225,12 @@ def _add_robot(builder, r, prefix):
     return handles, q_port, q_dot_port
 
 
-def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, reference=True, checks_health=False):
+def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, reference=True, checks_health=False,
+                    robot_gravity=False):
     """The ImpedanceController and its reference(s), wired to the sensors' ports: (controller,
     reference source, None where the controller samples the reference itself); with ``reference``
-    False its x_desired input is left for the caller to set."""
+    False its x_desired input is left for the caller to set; with ``robot_gravity`` the robot adds
+    tau_g itself, so that a delay or a limit acts on the command alone (ImpedanceController's)."""
     s = r.scenario
     if live_gains and r.schedule is not None:
         from ..core.errors import ConfigError
@@ -243,7 +248,8 @@ def _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains=False, re
         max_orientation_error_rad=s.health.max_orientation_error_rad, live_gains=live_gains or r.schedule is not None,
         implementation=s.controller.implementation, plant_state_selection=selection,
         reference_samples=r.reference_samples(r.n_samples + 3) if sampled else None,
-        health_check=r.robot.controller_health(s.health, r.Ts) if checks_health else None))
+        health_check=r.robot.controller_health(s.health, r.Ts) if checks_health else None,
+        robot_gravity=r.law.kinematics if robot_gravity else None))
     if r.schedule is not None:  # the schedule's gains, taken at each sample (through the tank: paid for)
         from ..systems.gain_schedule import GainSchedule, TankedGainSchedule
 
@@ -442,15 +448,17 @@ def controller_signals(logs: dict, kinematics, current=None) -> dict:
     as :func:`~kdhd_drake.scenario.run.simulate` aligns them (row k: sample k; a controller's rows
     are logged at the next sample): t, q, tau and those of :func:`split_diagnostics`.
     ``current``: (diagnostics, actuation) of the last sample taken, not logged yet, appended."""
-    q = logs["q"].data().T  # the plant's (or the status's) q of t_k, logged at t_k
-    tau, diag = logs["tau"].data().T[1:], logs["diagnostics"].data().T[1:]
+    # Copies: a VectorLog's data() is a view of its storage, which the log reallocates as it grows, so
+    # a view kept across a later advance (an interactive session's) would read freed memory.
+    q = np.array(logs["q"].data()).T  # the plant's (or the status's) q of t_k, logged at t_k
+    tau, diag = np.array(logs["tau"].data()).T[1:], np.array(logs["diagnostics"].data()).T[1:]
     if current is not None and len(q) > len(tau):
         diag, tau = np.vstack([diag, current[0]]), np.vstack([tau, current[1]])
     n = min(len(q), len(tau))
-    out = {"t": logs["q"].sample_times()[:n], "q": q[:n], "tau": tau[:n], **split_diagnostics(diag[:n], kinematics)}
+    out = {"t": np.array(logs["q"].sample_times())[:n], "q": q[:n], "tau": tau[:n], **split_diagnostics(diag[:n], kinematics)}
     for k in ("gains_applied", "tank"):  # (a schedule's: row k, the gains of sample k, as simulate's)
         if k in logs and len(logs[k].data().T) >= n:
-            out[k] = logs[k].data().T[:n]
+            out[k] = np.array(logs[k].data()).T[:n]
     return out
 
 
@@ -475,15 +483,16 @@ class ControllerSide:
 
 
 def add_controller_side(builder, scenario, q_port, q_dot_port, prefix: str = "", live_gains: bool = False,
-                        reference: bool = True, log_q: bool = True, checks_health: bool = False) -> ControllerSide:
+                        reference: bool = True, log_q: bool = True, checks_health: bool = False,
+                        robot_gravity: bool = False) -> ControllerSide:
     """Add the controller half of ``scenario`` to ``builder``, its measurements from ``q_port`` and
     ``q_dot_port``; with ``log_q`` its loggers log the q it measures too (the program's: the plant
     half, which logs it, is in another); with ``checks_health`` the controller makes the robot's
     checks of what it computes (:meth:`~kdhd_drake.robots.base.Robot.controller_health`; the plant
     half then leaves them out: ``add_plant_side(controller_checks=True)``). ``live_gains``,
-    ``reference``: as :func:`_add_controller`'s."""
+    ``reference``, ``robot_gravity``: as :func:`_add_controller`'s."""
     r = resolve(scenario)
-    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference, checks_health)
+    ctrl, ref = _add_controller(builder, r, prefix, q_port, q_dot_port, live_gains, reference, checks_health, robot_gravity)
     Ts = r.Ts
     logged = {"q": q_port} if log_q else {}
     logged.update(tau=ctrl.GetOutputPort("actuation"), diagnostics=ctrl.GetOutputPort("diagnostics"))

@@ -102,6 +102,17 @@ DriverVariant = Union[tuple(DRIVER_VARIANTS)]
 DRIVERS = {d.messages: d for d in BUS_DRIVERS}  # by the command line's --messages
 
 
+def driver_or_default(driver, default_driver: str):
+    """The driver a scenario runs with: its own, or else its robot's (``Robot.default_driver``, a
+    --messages name)."""
+    return driver if driver is not None else DRIVERS[default_driver]()
+
+
+def gravity_by(driver) -> str:
+    """Who adds tau_g(q) with ``driver``: its ``gravity_by``; a Franka through libfranka, the robot."""
+    return getattr(driver, "gravity_by", "robot")
+
+
 def _retype_scenario_driver():
     """The scenario's ``driver`` field typed by the variants now declared (Drake's YAML reads it)."""
     global DriverVariant

@@ -125,7 +125,7 @@ def column_name(name: str, component: str, unit: str, alpha: float) -> str:
 
 def _log(logger, context):
     log = logger.FindLog(context)
-    return log.sample_times(), log.data().T
+    return np.array(log.sample_times()), np.array(log.data()).T  # (copies: diagram.controller_signals)
 
 
 def make_simulator(handles: DiagramHandles) -> Simulator:

@@ -85,6 +85,13 @@ class ImpedanceController(LeafSystem):
     q(t_k) into what an encoder reports (counts, noise, filter); ``actuators`` limits the effort
     (force, slew rate) before it is applied.
 
+    Gravity by the robot (``robot_gravity``: the kinematics whose tau_g the robot adds, as a
+    torque-controlled arm's firmware does: Franka's FCI, KUKA's FRI): the delays and the actuators'
+    limits then act on the command alone, tau_k - tau_g(q_k), and the robot adds tau_g(q_j) of the
+    newest sample j to whatever command it applies, undelayed (the command of sample k acts with
+    tau_g of sample k + m; from the start, the robot holds itself). Without a delay or a limit
+    this is the same effort, and the controller does not split it.
+
     Discrete state: the error history ((n + 1) x num_x, newest first; it also serves the backward
     difference), the efforts not yet applied (m x num_q, newest first), the applied effort, the
     diagnostics, and, when used, the encoder filter's state, the last limited effort and the
@@ -95,7 +102,7 @@ class ImpedanceController(LeafSystem):
                  encoder: EncoderModel | None = None, actuators: ActuatorLimits | None = None,
                  start_error_tolerance: float | None = 0.05, max_orientation_error_rad: float | None = None,
                  live_gains: bool = False, implementation: str | None = None, plant_state_selection=None,
-                 reference_samples=None, health_check=None):
+                 reference_samples=None, health_check=None, robot_gravity=None):
         super().__init__()
         # Live gains (the interactive mode): an abstract input port "gains" carrying ImpedanceGains,
         # read at each sample; a new value takes effect at that sample. The controller then steps a
@@ -144,6 +151,10 @@ class ImpedanceController(LeafSystem):
         self._limited = self.DeclareDiscreteState(nq) if self._actuators is not None else None
         self._ready = self.DeclareDiscreteState(nq) if computation_delay > 0 else None
         self._direct = self._actuators is None and not self._delay and self._ready is None
+        # (gravity by the robot: only where a delay or a limit stands between; see the class's doc)
+        self._robot_gravity = None if self._direct else robot_gravity
+        self._x_part = layout["x_measured"]
+        self._gravity_now = self.DeclareDiscreteState(nq) if self._robot_gravity is not None and self._ready is not None else None
         self._scratch = np.zeros(nq)
         self._use_velocity = law.derivative == "measured_velocity"
         self._use_q_dot = self._use_velocity or law.kinematics.needs_joint_velocity
@@ -287,6 +298,10 @@ class ImpedanceController(LeafSystem):
                 discrete_state.get_mutable_vector(self._started).SetFromVector(_ONE)
             return _SUCCEEDED
         applied = tau if diag is None else np.array(diag[self._tau_part])
+        tau_g = None
+        if self._robot_gravity is not None:  # the command alone, the robot's tau_g(q_k) added below
+            tau_g = self._robot_gravity.gravity_effort(q, out.x if diag is None else np.array(diag[self._x_part]))
+            applied = applied - tau_g
         if self._actuators is not None:
             previous = context.get_discrete_state(self._limited).value() if started else np.zeros(self._nq)
             applied = self._actuators.apply(applied, previous)
@@ -295,8 +310,13 @@ class ImpedanceController(LeafSystem):
             pending = context.get_discrete_state(self._pending).value()
             discrete_state.get_mutable_vector(self._pending).SetFromVector(np.concatenate([applied, pending[:-self._nq]]))
             applied = pending[(self._delay - 1) * self._nq:]  # tau_{k-m}
-        target = self._ready if self._ready is not None else self._actuation
-        discrete_state.get_mutable_vector(target).SetFromVector(applied)
+        if self._ready is not None:
+            if tau_g is not None:  # until t_k + d the command applied so far, with the robot's newest tau_g
+                discrete_state.get_mutable_vector(self._actuation).SetFromVector(context.get_discrete_state(self._ready).value() + tau_g)
+                discrete_state.get_mutable_vector(self._gravity_now).SetFromVector(tau_g)
+            discrete_state.get_mutable_vector(self._ready).SetFromVector(applied)
+        else:
+            discrete_state.get_mutable_vector(self._actuation).SetFromVector(applied if tau_g is None else applied + tau_g)
         if diag is None:
             discrete_state.get_mutable_vector(self._diag).SetFromVector(
                 np.concatenate([x_d, out.x, out.e, out.e_dot, out.e_frac, q, out.tau]))
@@ -314,7 +334,9 @@ class ImpedanceController(LeafSystem):
         return self._health.check(np.asarray(q, dtype=float), x) if due else None
 
     def _apply_ready(self, context, state):
-        """t_k + d: the effort of sample k reaches the plant."""
-        state.get_mutable_discrete_state().get_mutable_vector(self._actuation).SetFromVector(
-            context.get_discrete_state(self._ready).value())
+        """t_k + d: the effort of sample k reaches the plant (with the robot's tau_g of sample k)."""
+        ready = context.get_discrete_state(self._ready).value()
+        if self._gravity_now is not None:
+            ready = ready + context.get_discrete_state(self._gravity_now).value()
+        state.get_mutable_discrete_state().get_mutable_vector(self._actuation).SetFromVector(ready)
         return EventStatus.Succeeded()

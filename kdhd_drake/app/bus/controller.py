@@ -30,7 +30,8 @@ def _controller_diagram(r, lcm, internal_lcm, prefix, msgs, gravity_by="controll
     subscriber = builder.AddNamedSystem("status_subscriber", LcmSubscriberSystem.Make(
         channel=status_channel(prefix), lcm_type=msgs.status_type, lcm=lcm, use_cpp_serializer=True))
     receiver, q_port, q_dot_port = msgs.add_controller_io(builder, nq, subscriber)
-    side = add_controller_side(builder, r, q_port, q_dot_port, live_gains=live_gains)
+    side = add_controller_side(builder, r, q_port, q_dot_port, live_gains=live_gains,
+                               robot_gravity=gravity_by == "robot" and r.scenario.gravity)
     torque = side.controller.GetOutputPort("actuation")
     if gravity_by == "robot":
         torque = with_gravity(builder, r.law.kinematics, q_port, torque, -1.0)

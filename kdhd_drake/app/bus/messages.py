@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ...core.errors import ConfigError
-from ...scenario.drivers import BUS_DRIVERS, DRIVERS, IiwaDriver, PandaDriver, tags
+from ...scenario.drivers import BUS_DRIVERS, DRIVERS, IiwaDriver, PandaDriver, driver_or_default, tags
 from .transport import utime_check, utime_of, wall_utime
 
 _LCM_SIZES = {"int8_t": 1, "int16_t": 2, "int32_t": 4, "int64_t": 8, "float": 4, "double": 8, "boolean": 1, "byte": 1}
@@ -284,8 +284,7 @@ def scenario_driver(r):
             raise ConfigError("driver", f"!{type(r.scenario.driver).__name__}", (
                 f"a bus driver ({tags(BUS_DRIVERS)}) for kdhd-drake robot / controller; a !LibfrankaDriver runs "
                 "with kdhd-drake franka"))
-        return r.scenario.driver
-    return DRIVERS[r.robot.default_driver]()
+    return driver_or_default(r.scenario.driver, r.robot.default_driver)
 
 
 def bus_setup(scenario, messages: str | None = None, **overrides):
