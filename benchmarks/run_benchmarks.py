@@ -132,6 +132,19 @@ def controller_cost():
     return rows
 
 
+# The Panda at the 5 ms cycle its speed goals were set and measured at (issue #44): the shipped arm
+# scenarios now run at a Franka's 1 kHz, one controller sample a plant step (issue #45).
+AT_5_MS = ("arm_reorient",)
+
+
+def bench_scenario(name: str, changes: dict):
+    """The shipped scenario ``name`` as the benchmarks run it (the Panda's at 5 ms: AT_5_MS), with ``changes``."""
+    from kdhd_drake.scenario.cases import arm_at_5_ms, shipped_scenario
+    from kdhd_drake.scenario.files import with_changes
+
+    return arm_at_5_ms(name, changes) if name in AT_5_MS else with_changes(shipped_scenario(name), changes)
+
+
 ROBOT_RUNS = (("3-PUU, case A (KDHD, I, 0.5 s)", "case_a", 7.0), ("SCARA, scara_approach", "scara_approach", 5.0),
               ("Stewart, case A in six coordinates", "stewart_case_a", 7.0),
               ("Panda, arm_reorient (pose, null space)", "arm_reorient", 5.0))
@@ -143,13 +156,11 @@ def python_profile(name: str, duration: float, top: int = 8):
     import cProfile
     import pstats
 
-    from kdhd_drake.scenario.cases import shipped_scenario
     from kdhd_drake.scenario.diagram import build_diagram
-    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import make_simulator
 
-    r = resolve(with_changes(shipped_scenario(name), {"duration": duration}))
+    r = resolve(bench_scenario(name, {"duration": duration}))
     sim = make_simulator(build_diagram(r))
     sim.Initialize()
     prof = cProfile.Profile()
@@ -203,13 +214,11 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
     ``repeat``. The compiled law's cost is its one call as the controller makes it (into buffers);
     the Python law's, its ``step``."""
     from kdhd_drake.core.compiled import CompiledLaw
-    from kdhd_drake.scenario.cases import shipped_scenario
-    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
 
-    s = with_changes(shipped_scenario(name), {"duration": duration, "controller.implementation": implementation,
-                                              **({"plant_config.time_step": plant_step} if plant_step else {})})
+    s = bench_scenario(name, {"duration": duration, "controller.implementation": implementation,
+                              **({"plant_config.time_step": plant_step} if plant_step else {})})
     r = resolve(s)
     sig = simulate(r)
 
@@ -269,17 +278,15 @@ def ceilings(name: str, duration: float, plant_step: float | None = None, repeat
     from unittest import mock
 
     from kdhd_drake.scenario import diagram
-    from kdhd_drake.scenario.cases import shipped_scenario
-    from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
 
     # (The Python law: the look-up replaces its step; the compiled path would compile the real law.)
     changes = {"duration": duration, "controller.implementation": "python",
                **({"plant_config.time_step": plant_step} if plant_step else {})}
-    r = resolve(with_changes(shipped_scenario(name), changes))
+    r = resolve(bench_scenario(name, changes))
     sig = simulate(r)
-    unchecked = resolve(with_changes(shipped_scenario(name), dict(changes, **{"health.check_period": 1e3})))
+    unchecked = resolve(bench_scenario(name, dict(changes, **{"health.check_period": 1e3})))
 
     def looked_up(res):
         return _advance_time(dataclasses.replace(res, law=_LookedUpLaw(res.law, sig)))
@@ -306,13 +313,12 @@ def compiled_parts(name: str, duration: float, repeat=5):
     from pydrake.systems.framework import EventStatus
 
     from kdhd_drake.scenario import diagram
-    from kdhd_drake.scenario.cases import shipped_scenario
     from kdhd_drake.scenario.files import with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
     from kdhd_drake.systems.impedance_controller import ImpedanceController
 
-    r = resolve(with_changes(shipped_scenario(name), {"duration": duration}))
+    r = resolve(bench_scenario(name, {"duration": duration}))
     sig = simulate(r)
     unchecked = resolve(with_changes(r.scenario, {"health.check_period": 1e3}))
     tau = [np.ascontiguousarray(row) for row in sig["tau"]]

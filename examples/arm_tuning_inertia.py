@@ -4,9 +4,11 @@ analysis's slowest mode beside the simulated step response.
 
     python examples/arm_tuning_inertia.py --out examples_out/arm_inertia
 
-The shipped arm_pose_step (the Panda at rest in its ready pose, a step wrench from t = 0.5 s) with
-softer rotational stiffnesses, k_R = (35, 35, 20) N m/rad, KD / KDHD / KDHDc with comparison I:
-with the shipped guessed inertias (0.15, 0.15, 0.01 kg m^2 and 4 kg), with ``auto_mass: true``
+The shipped arm_pose_step (the Panda at rest in its ready pose, a step wrench from t = 0.5 s) as
+it was when this study was made (scenario.cases.arm_at_5_ms: Ts = 5 ms, n = 10, the links' inertia alone, no rate
+limit: the shipped arm scenarios now run at a Franka's 1 kHz with its motors' inertia and
+auto_mass) with softer rotational stiffnesses, k_R = (35, 35, 20) N m/rad, KD / KDHD / KDHDc with
+comparison I: with guessed inertias (0.15, 0.15, 0.01 kg m^2 and 4 kg), with ``auto_mass: true``
 (the diagonal of Lambda = (J M^-1 J^T)^-1 at the start pose), and with ``auto_mass`` and
 ``damping_design: modal`` (D and HD from the whole Lambda, each mode damped by the rule). Writes
 arm_tuning_inertia.png (the rotation about y_W after the step, each tuning, with the predicted
@@ -21,13 +23,13 @@ import numpy as np
 from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.frequency import linear_loop, measure_slowest_mode, rule_mode
 from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_figure
-from kdhd_drake.scenario.cases import shipped_scenario
-from kdhd_drake.scenario.files import with_changes
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
 
 LAWS = ("KD", "KDHD", "KDHDc")
 SOFT = {"controller.k_R": [35.0, 35.0, 20.0], "duration": 6.0}
+
 
 
 def rule_zeta(r, L):
@@ -56,7 +58,7 @@ def main(argv=None):
     for ax, law in zip(axes, LAWS):
         lims = []
         for name, (tuning, style) in tunings.items():
-            s = with_changes(shipped_scenario("arm_pose_step"), {**SOFT, "controller.law": law, **tuning})
+            s = arm_at_5_ms("arm_pose_step", {**SOFT, "controller.law": law, **tuning})
             r = resolve(s)
             loop, L = linear_loop(r)
             wn, zeta, _ = loop.slowest_mode(oscillating=True, min_hz=0.0)

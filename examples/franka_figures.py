@@ -5,9 +5,11 @@
 1. franka_sim_vs_drake.png: scenarios/franka_pose.yaml for 6 s through libfranka on franka-sim
    (`kdhd-drake franka`) against the same scenario in our Drake plant (the FCI's arithmetic:
    gravity cancelled, limitRate): the orientation and position errors;
-2. franka_delay.png: the largest orientation error of arm_pose_step (Ts = 5 ms) and of
-   franka_pose (Ts = 1 ms) against the delay between a sample and its effort, simulated, with
-   the delay margin of the linear analysis marked.
+2. franka_delay.png: the largest orientation error of arm_pose_step as it was (Ts = 5 ms, the
+   links' inertia alone: scenario.cases.arm_at_5_ms), as shipped (Ts = 1 ms, the motors' inertia,
+   auto_mass, the FCI's rate) and of franka_pose (Ts = 1 ms) against the delay between a sample and
+   its effort, simulated (gravity left to the robot), with the delay margin of the linear analysis
+   marked.
 """
 
 import argparse
@@ -61,14 +63,18 @@ def delays(out: Path):
 
     from kdhd_drake.app.frequency import linear_loop, scenario_delay_margin
     from kdhd_drake.core.errors import SimulationHealthError
+    from kdhd_drake.scenario.cases import arm_at_5_ms
     from kdhd_drake.scenario.files import load_scenario, with_changes
     from kdhd_drake.scenario.resolve import resolve
     from kdhd_drake.scenario.run import simulate
 
     fig, ax = plt.subplots(figsize=(8, 4))
     rows = []
-    for i, (name, extra) in enumerate((("arm_pose_step", {}), ("franka_pose", {}))):
-        s = with_changes(load_scenario(ROOT / "scenarios" / f"{name}.yaml"), {"duration": 3.0, **extra})
+    runs = (("arm_pose_step as it was", arm_at_5_ms("arm_pose_step")),
+            ("arm_pose_step", load_scenario(ROOT / "scenarios" / "arm_pose_step.yaml")),
+            ("franka_pose", load_scenario(ROOT / "scenarios" / "franka_pose.yaml")))
+    for i, (name, loaded) in enumerate(runs):
+        s = with_changes(loaded, {"duration": 3.0})
         Ts = s.controller.Ts
         r = resolve(s)
         margin = scenario_delay_margin(r, linear_loop(s)[1])
@@ -106,6 +112,7 @@ def delays(out: Path):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default=str(ROOT / "docs"))
+    parser.add_argument("--delays-only", action="store_true", help="franka_delay.png alone (no franka-sim)")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     import matplotlib
@@ -114,6 +121,8 @@ def main(argv=None) -> int:
     out = Path(args.out)
     for name, Ts, margin in delays(out):
         print(f"{name}: Ts {Ts * 1e3:g} ms, delay margin {margin * 1e3:.3g} ms")
+    if args.delays_only:
+        return 0
     log = comparison(out)
     print(f"franka-sim: {log['cycles']} cycles, success {log['control_command_success_rate']}, reflexes {log['reflexes']}")
     print(f"wrote {out / 'franka_sim_vs_drake.png'} and {out / 'franka_delay.png'}")

@@ -11,16 +11,23 @@ robot: !Serial
   coordinates: pose
   q_guess: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
   nullspace: {kind: dynamic, stiffness: [10.0], damping: [1.0]}
+  # The motors' reflected inertia (MuJoCo's armature), as franka-sim's model and scenarios/franka_pose.yaml
+  # have it: of the order of a real Franka's, whose joints are not as light as the links alone.
+  reflected_inertia: [0.3, 0.3, 0.3, 0.3, 0.15, 0.15, 0.15]
 gravity: true
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: similar   # SAP's solver, with Hunt-Crossley dissipation
+# The FCI's torque rate (1000 N m/s), kept as libfranka's limitRate keeps a command inside it: with
+# gravity left to the robot, on the command alone (the robot's tau_g is its own).
+actuators: {slew_rate_limit: [999.999]}
 controller:
+  Ts: 0.001                          # the FCI's cycle (a real Franka's); 2 ms of delay changes no error by 10% of its peak
+  n: 50                              # the fractional memory kept at the paper's n Ts = 50 ms (its H(1) too: W(n)/Ts^(1/2) 2.52 s^-1/2)
+  auto_mass: true                    # the tuning rule's masses and inertias from the arm's own task-space inertia at the start
   law: KDHDc
   k_P: [1500.0, 1500.0, 1500.0]
-  mass: 4.0
-  k_R: [60.0, 60.0, 20.0]
-  inertia_R: [0.15, 0.15, 0.01]
+  k_R: [30.0, 30.0, 10.0]            # N m/rad: softer than the arm scenarios at rest, so that 2 ms of delay changes its errors by < 10%
   comparison: I
 trajectory:
   kind: piecewise_linear

@@ -24,6 +24,35 @@ def shipped_scenario(name: str) -> Scenario:
     return load_scenario(shipped_scenario_path(name))
 
 
+# The arm scenarios as they were before they took a Franka's 1 kHz (issue #45), for the studies and
+# tests made in that setting: each line of the shipped file that the retune changed, as it was.
+_ARM_AT_5_MS = ((r"(?m)^  Ts: 0\.001.*$", "  Ts: 0.005"), (r"(?m)^  n: 50 .*$", "  n: 10"),
+                (r"(?m)^  auto_mass: true.*$", "  mass: 4.0\n  inertia_R: [0.15, 0.15, 0.01]"),
+                (r"(?m)^  reflected_inertia: .*\n", ""), (r"(?m)^actuators: \{slew_rate_limit: .*\n", ""),
+                (r"(?m)^  k_R: \[30\.0, 30\.0, 10\.0\].*$", "  k_R: [60.0, 60.0, 20.0]"))
+
+
+def arm_at_5_ms_text(name: str) -> str:
+    """The YAML of the shipped arm scenario ``name`` (``arm_pose_step``, ...) as it was before the
+    arm scenarios took a Franka's 1 kHz: Ts = 5 ms, n = 10, the guessed tuning masses (4 kg;
+    0.15, 0.15, 0.01 kg m^2), the links' inertia alone, no rate limit, k_R = (60, 60, 20) N m/rad."""
+    import re
+
+    text = shipped_scenario_path(name).read_text()
+    for pattern, line in _ARM_AT_5_MS:
+        text, count = re.subn(pattern, line, text)
+        if count > 1:
+            raise ValueError(f"{name}: {pattern} matches {count} lines")
+    return text
+
+
+def arm_at_5_ms(name: str, changes: Optional[dict] = None) -> Scenario:
+    """:func:`arm_at_5_ms_text` as a scenario, with ``changes``."""
+    from .files import load_scenario_text
+
+    return with_changes(load_scenario_text(arm_at_5_ms_text(name), f"{name} at 5 ms"), changes or {})
+
+
 def _changes(**by_path) -> dict:
     return {path.replace("__", "."): v for path, v in by_path.items() if v is not None}
 

@@ -2,24 +2,45 @@
 it stays on this machine): lock-step equality with `kdhd-drake run`, the watchdog, bad messages,
 real time."""
 
+import atexit
 import contextlib
 import json
 import os
 import random
+import shutil
 import subprocess
 import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import SCENARIOS
 
+from kdhd_drake.scenario.cases import arm_at_5_ms_text
 from kdhd_drake.scenario.files import load_scenario
 from kdhd_drake.scenario.run import simulate
 
 pytestmark = pytest.mark.slow
 EXE = [sys.executable, "-m", "kdhd_drake.app.cli"]
+
+
+def panda_5ms(name: str):
+    """The bus tests' Panda: the shipped arm scenario ``name`` at the 5 ms cycle these tests' clocks,
+    counts and rates are written in (scenario.cases.arm_at_5_ms: as it was before the arm scenarios
+    took a Franka's 1 kHz, issue #45). These tests are of the bus's mechanics, not of the arm's
+    tuning; the shipped scenario itself runs on the bus in
+    test_the_panda_with_gravity_compensated_by_the_robot_tracks_as_the_in_process_run."""
+    path = _PANDA_DIR / f"{name}.yaml"
+    if not path.exists():
+        path.write_text(arm_at_5_ms_text(name))
+    return path
+
+
+_PANDA_DIR = Path(tempfile.mkdtemp(prefix="kdhd_bus_panda_"))
+atexit.register(shutil.rmtree, _PANDA_DIR, True)
 
 
 def _url():
@@ -493,7 +514,7 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
     commanded, and the measured command success rate (1 over the last 100 cycles of a clean run)."""
     from drake import lcmt_panda_status
 
-    scenario_file = SCENARIOS / "arm_reorient.yaml"
+    scenario_file = panda_5ms("arm_reorient")
     url, seen = _url(), []  # (gravity by the controller: the in-process run's arithmetic)
     with _peer(url, PANDA_STATUS=lambda lcm, d: seen.append(lcmt_panda_status.decode(d))):
         _lockstep(tmp_path, scenario_file, url, extra_both=("--gravity-by", "controller"))
@@ -512,7 +533,8 @@ def test_the_panda_over_its_own_messages_in_lockstep_equals_the_in_process_run(t
 def test_the_panda_with_gravity_compensated_by_the_robot_tracks_as_the_in_process_run(tmp_path):
     """--gravity-by robot: the command leaves tau_g(q_k) out and the robot adds tau_g(q) at each of
     its steps, as Franka's FCI does at 1 kHz: not the same arithmetic, so not equal to the last bit,
-    but the same closed loop: errors within 5% of their peak, efforts within 1% of theirs."""
+    but the same closed loop: errors within 5% of their peak, efforts within 1% of theirs. The
+    shipped arm_reorient, with the FCI's rules on: no reflex."""
     scenario_file = SCENARIOS / "arm_reorient.yaml"
     _lockstep(tmp_path, scenario_file, extra_both=("--gravity-by", "robot"))
     header, data = _csv(tmp_path / "ctrl" / "signals.csv")
@@ -524,6 +546,9 @@ def test_the_panda_with_gravity_compensated_by_the_robot_tracks_as_the_in_proces
         assert np.max(np.abs(ours - ref)) < tol * np.max(np.abs(ref)), prefix
     robot = json.loads((tmp_path / "robot" / "robot_log.json").read_text())
     assert robot["gravity_by"] == "robot" and robot["missed_deadlines"] == 0
+    # The shipped scenario at the FCI's 1 kHz, its command rate-limited as libfranka's limitRate does
+    # (actuators.slew_rate_limit): no reflex from the robot's FCI rules, nothing refused.
+    assert robot["reflexes"] == [] and not robot["rejected"]
 
 
 def test_the_gravity_moved_to_the_robot_is_pinocchios_generalized_gravity():
@@ -615,7 +640,7 @@ def test_a_robot_clock_an_hour_in_is_the_controllers_time_zero_and_a_clock_going
 
     url = _url()
     scenario_file = tmp_path / "arm.yaml"
-    scenario_file.write_text((SCENARIOS / "arm_reorient.yaml").read_text().replace(
+    scenario_file.write_text(panda_5ms("arm_reorient").read_text().replace(
         "\ncontroller:\n", f"\ncontroller:\n  implementation: {implementation}\n", 1))
     r = resolve(load_scenario(scenario_file))
     q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
@@ -658,7 +683,7 @@ def test_a_recorded_lockstep_session_replays_to_the_bit(tmp_path, side):
     import lcm
 
     log = tmp_path / "session.lcmlog"
-    scenario_file = SCENARIOS / "arm_reorient.yaml"
+    scenario_file = panda_5ms("arm_reorient")
     _lockstep(tmp_path, scenario_file, extra_controller=("--record", str(log)) if side == "controller" else (),
               extra_robot=("--record", str(log)) if side == "robot" else ())
     channels = [e.channel for e in lcm.EventLog(str(log), "r")]
@@ -684,7 +709,7 @@ def test_a_killed_controller_leaves_the_panda_held_and_its_status_published(tmp_
     (4) there."""
     from drake import lcmt_panda_status
 
-    text = (SCENARIOS / "arm_pose_step.yaml").read_text()
+    text = panda_5ms("arm_pose_step").read_text()
     for a, b in REAL_TIME["panda"][1].items():
         text = text.replace(a, b)
     s = tmp_path / "arm.yaml"
@@ -726,7 +751,7 @@ def test_a_torque_beyond_the_effort_limit_is_saturated_counted_and_reported(tmp_
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.1\ndriver: !PandaDriver {fci_rules: false}\n")
+    s.write_text(panda_5ms("arm_reorient").read_text() + "duration: 0.1\ndriver: !PandaDriver {fci_rules: false}\n")
     url, statuses = _url(), []
 
     def on_status(lcm, d):
@@ -787,7 +812,7 @@ def test_the_fci_rules_are_reflexes_and_the_command_that_breaks_one_is_not_appli
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.2\n")
+    s.write_text(panda_5ms("arm_reorient").read_text() + "duration: 0.2\n")
     url, statuses = _url(), []
 
     def torque(k):
@@ -838,7 +863,7 @@ def test_the_panda_keeps_a_command_until_it_expires_and_20_lost_cycles_in_a_row_
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 1.0\n")
+    s.write_text(panda_5ms("arm_reorient").read_text() + "duration: 1.0\n")
     url, statuses, answered = _url(), [], []
 
     def on_status(lcm, d):
@@ -886,7 +911,7 @@ def test_a_health_fault_is_a_reflex_the_robot_stays_up_and_recovers_on_request(t
     from drake import lcmt_panda_status
 
     s = tmp_path / "arm.yaml"  # (without the FCI's rules: the step and the speed would be their reflexes first)
-    s.write_text((SCENARIOS / "arm_reorient.yaml").read_text() + "duration: 0.6\ndriver: !PandaDriver {fci_rules: false}\n")
+    s.write_text(panda_5ms("arm_reorient").read_text() + "duration: 0.6\ndriver: !PandaDriver {fci_rules: false}\n")
     url, statuses = _url(), []
 
     def on_status(lcm, d):
@@ -923,7 +948,7 @@ def test_the_status_carries_the_observers_external_torque(tmp_path):
 
     pin = require_module("pinocchio")
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_pose_step.yaml").read_text() + "observer: {gain: 50.0}\n")
+    s.write_text(panda_5ms("arm_pose_step").read_text() + "observer: {gain: 50.0}\n")
     url, statuses, q0 = _url(), [], []
     # Per joint, for the sampled loop at 5 ms: the wrist's inertia is a few grams' m^2.
     KP, KD = np.array([600.0, 600.0, 600.0, 600.0, 100.0, 100.0, 20.0]), np.array([40.0, 40.0, 40.0, 40.0, 5.0, 5.0, 1.0])
@@ -966,7 +991,7 @@ def test_live_gains_from_the_bus_are_blended_in_from_the_next_sample_and_a_bad_m
     from kdhd_drake.scenario.resolve import resolve
 
     url = _url()
-    scenario_file = SCENARIOS / "arm_pose_step.yaml"
+    scenario_file = panda_5ms("arm_pose_step")
     r = resolve(load_scenario(scenario_file))
     q = r.robot.start_joint_positions(r.reference.value(0.0).ravel()) + np.array([0.02, -0.01, 0.0, 0.01, 0.0, 0.0, 0.0])
     n, k_change, T = 100, 40, 0.1
@@ -1036,7 +1061,7 @@ def test_the_controller_reports_a_reflex_the_robot_reports_and_sends_the_recover
 
     url = _url()
     s = tmp_path / "arm.yaml"
-    s.write_text((SCENARIOS / "arm_pose_step.yaml").read_text().replace("controller:\n", f"controller:\n  implementation: {implementation}\n", 1))
+    s.write_text(panda_5ms("arm_pose_step").read_text().replace("controller:\n", f"controller:\n  implementation: {implementation}\n", 1))
     r = resolve(load_scenario(s))
     q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
     n = 80

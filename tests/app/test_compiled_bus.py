@@ -52,24 +52,25 @@ def test_the_compiled_answer_is_the_python_law_at_the_statuses_state():
     q0 = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
     rng = np.random.default_rng(1)
     state = np.zeros(law.state_size)
+    us = round(r.Ts * 1e6)  # (a sample's microseconds)
     for k in range(5):
         q, v = q0 + 1e-3 * rng.standard_normal(7), 0.01 * rng.standard_normal(7)
-        assert a.answer(_panda_status(q, v, robot_utime=k * 5000)) == k
+        assert a.answer(_panda_status(q, v, robot_utime=k * us)) == k
         state, out = law.step(state, k > 0, q, r.reference.value(k * r.Ts).ravel(), v)
         cmd = lcmt_panda_command.decode(a.command())
         np.testing.assert_allclose(cmd.joint_torque, out.tau, rtol=1e-10, atol=1e-12 * np.max(np.abs(out.tau)))
-        assert cmd.utime == k * 5000 and cmd.num_joint_torque == 7 and cmd.control_mode_expected == PandaMessages().torque_mode
+        assert cmd.utime == k * us and cmd.num_joint_torque == 7 and cmd.control_mode_expected == PandaMessages().torque_mode
         np.testing.assert_array_equal(q_log[k], q)
         assert answered[k] == 1
     # A repeated status, one of another joint count, one past the run's end, a clock that goes back
     # and one that jumps ahead by more than the largest gap: none answered.
-    assert a.answer(_panda_status(q, v, robot_utime=4 * 5000)) == native.REPEAT
-    assert a.answer(_panda_status(q[:6], v[:6], robot_utime=5 * 5000, n=6)) == native.UNREADABLE
-    assert a.answer(_panda_status(q, v, robot_utime=r.n_samples * 5000)) == native.BEYOND
-    assert a.answer(_panda_status(q, v, robot_utime=2 * 5000)) == native.CLOCK_BACK
+    assert a.answer(_panda_status(q, v, robot_utime=4 * us)) == native.REPEAT
+    assert a.answer(_panda_status(q[:6], v[:6], robot_utime=5 * us, n=6)) == native.UNREADABLE
+    assert a.answer(_panda_status(q, v, robot_utime=r.n_samples * us)) == native.BEYOND
+    assert a.answer(_panda_status(q, v, robot_utime=2 * us)) == native.CLOCK_BACK
     a.max_gap = 10
-    assert a.answer(_panda_status(q, v, robot_utime=(4 + 11) * 5000)) == native.CLOCK_JUMP
-    assert a.answer(_panda_status(q, v, robot_utime=(4 + 10) * 5000)) == 14
+    assert a.answer(_panda_status(q, v, robot_utime=(4 + 11) * us)) == native.CLOCK_JUMP
+    assert a.answer(_panda_status(q, v, robot_utime=(4 + 10) * us)) == 14
     assert a.k_done == 14
 
 
@@ -80,9 +81,9 @@ def test_the_controllers_time_is_the_robots_clock_since_its_first_status():
     r = resolve(load_scenario(SCENARIOS / "arm_reorient.yaml"))
     a, (_, _, _, answered) = _answerer(r, PandaMessages())
     q = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
-    hour = 3600 * 10**6
+    hour, us = 3600 * 10**6, round(r.Ts * 1e6)
     for k in range(3):
-        assert a.answer(_panda_status(q, np.zeros(7), robot_utime=hour + k * 5000)) == k
+        assert a.answer(_panda_status(q, np.zeros(7), robot_utime=hour + k * us)) == k
     assert a.utime0 == hour and list(np.flatnonzero(answered)) == [0, 1, 2]
 
 

@@ -126,7 +126,8 @@ def test_contact_recording_draws_force_arrows_that_fit_the_scene(tmp_path):
 def test_arm_example_compares_the_laws_and_kdhd_presses_with_its_static_stiffness(tmp_path):
     # On the table (arm_contact), each law's steady force is its static stiffness k_s in series with the
     # table's k_e, times the 20 mm the reference reaches past it: k_s = 1500 N/m for KD and KDHDc, and
-    # 1500 + W_1/2(10)/Ts^1/2 psi k^3/4 m^1/4 for KDHD (comparison I: psi = 0.799, m = 4 kg).
+    # 1500 + W_1/2(50)/Ts^1/2 psi k^3/4 m^1/4 for KDHD (Ts = 1 ms, n = 50, comparison I: psi = 0.799,
+    # m the tuning mass along z_W the run took from the arm's inertia: auto_mass).
     import math
 
     from kdhd_drake.core.contact_metrics import normal_force
@@ -134,11 +135,12 @@ def test_arm_example_compares_the_laws_and_kdhd_presses_with_its_static_stiffnes
     metrics, sig = _load("arm_kdhd.py")["main"](["--out", str(tmp_path), "--no-recording"])
     for name in ("arm_coordinates.png", "arm_cases.png", "arm_table.md", "arm_table.csv"):
         assert (tmp_path / name).stat().st_size > 0, name
-    W = math.gamma(10.5) / (math.gamma(0.5) * math.gamma(11))
+    W = math.gamma(50.5) / (math.gamma(0.5) * math.gamma(51))
     k_e = 1.0 / (1.0 / 1e5 + 1.0 / 1e9)
     for law in ("KD", "KDHD", "KDHDc"):
-        k_s = 1500.0 + (W / math.sqrt(0.005) * 0.799 * 1500.0 ** 0.75 * 4.0 ** 0.25 if law == "KDHD" else 0.0)
         c = sig[("arm_contact", law)]
+        m_z = c.resolved.tuning_inertia.masses[5]  # (rx, ry, rz, x, y, z)
+        k_s = 1500.0 + (W / math.sqrt(0.001) * 0.799 * 1500.0 ** 0.75 * m_z ** 0.25 if law == "KDHD" else 0.0)
         assert normal_force(c["Fc"], c["nc"])[-1] == pytest.approx(k_s * k_e / (k_s + k_e) * 0.02, rel=1e-3), law
         assert len(metrics[law]["tau_max"]) == 7 and len(metrics[law]["iae"]) == 6
 

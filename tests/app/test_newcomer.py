@@ -10,6 +10,7 @@ from conftest import SCENARIOS
 from helpers import set_top_level
 
 from kdhd_drake.app.cli import main
+from kdhd_drake.scenario.cases import arm_at_5_ms_text
 
 
 def test_run_prints_the_headline_metrics_beside_the_analytic_steady_state(tmp_path, capsys):
@@ -111,7 +112,7 @@ def test_without_a_cpp17_compiler_make_says_what_to_install():
 
 
 def _arm(tmp_path, name, text_edits=(), extra=""):
-    text = (SCENARIOS / "arm_pose_step.yaml").read_text()
+    text = arm_at_5_ms_text("arm_pose_step")  # (the Panda at Ts = 5 ms, where k_P = 5000 N/m is unstable)
     for a, b in text_edits:
         assert a in text
         text = text.replace(a, b)

@@ -12,7 +12,8 @@ from scipy.spatial.transform import Rotation
 
 from kdhd_drake.core.errors import ConfigError, SimulationHealthError, WorkspaceError
 from kdhd_drake.robots.panda_model import URDF_NAME, urdf_path, urdf_text
-from kdhd_drake.scenario.files import load_scenario, with_changes
+from kdhd_drake.scenario.cases import arm_at_5_ms
+from kdhd_drake.scenario.files import with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
 
@@ -22,7 +23,7 @@ PSI_I = 0.7990  # Table 2, comparison I (KDHD)
 
 
 def _base(**changes):
-    return with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"), changes)
+    return arm_at_5_ms("arm_pose_step", changes)
 
 
 def _k_static(law, k, m):
@@ -102,7 +103,7 @@ def test_the_elbow_yields_by_the_null_space_stiffness_while_the_tool_holds(kind)
     from pydrake.multibody.tree import JacobianWrtVariable
 
     # Classic: the same with N = I - J^T (J^+)^T, J^+ = J^T (J J^T)^-1 (the pseudo-inverse).
-    s = with_changes(load_scenario(SCENARIOS / "arm_nullspace.yaml"), {"robot.nullspace.kind": kind})
+    s = arm_at_5_ms("arm_nullspace", {"robot.nullspace.kind": kind})
     r = resolve(s)
     kin = r.robot.kinematics
     q_n = r.robot.start_joint_positions(r.reference.value(0.0).ravel())
@@ -151,18 +152,27 @@ def test_the_shipped_arm_scenarios_run_and_press_the_table_with_the_series_stiff
     for col in ("xd_qw", "x_qz", "x_x_m", "e_rx_rad", "e_z_m", "tau_7_N_m", "F_rz_N_m"):
         assert col in header, col
     m = json.loads((tmp_path / "arm_reorient" / "metrics.json").read_text())
-    assert max(m["e_max_mrad"]) < 50.0 and max(m["e_max_mm"]) < 10.0  # a 90 degree turn tracked within 3 degrees
+    assert max(m["e_max_mrad"]) < math.radians(3.0) * 1e3 and max(m["e_max_mm"]) < 10.0  # a 90 degree turn tracked within 3 degrees
     # Back at the start and held 1.5 s, with gravity compensated and no wrench: at rest on the reference.
     assert max(np.abs(m["final_rotation_mrad"])) < 1.0 and max(np.abs(m["final_displacement_mm"])) < 0.1
-    # The step: K_static^-1 W by hand (KDHD, eq. 22; K_static diagonal in W), after 2.5 s of it.
+    # The step: K_static^-1 W by hand (KDHD, eq. 22; K_static diagonal in W), after 2.5 s of it: at the
+    # shipped Ts = 1 ms and n = 50, with the tuning masses the run took from the arm (auto_mass).
     step = json.loads((tmp_path / "arm_pose_step" / "metrics.json").read_text())
-    k = [_k_static("KDHD", 60.0, 0.15), _k_static("KDHD", 60.0, 0.15), _k_static("KDHD", 20.0, 0.01)]
+    I_rx, I_ry, I_rz, m_x, m_y, m_z = step["tuning_inertia"]["masses"]
+    w50 = math.gamma(50.5) / (math.gamma(0.5) * math.gamma(51))  # W_1/2(50)
+
+    def k_static(k, m):
+        return k + w50 / math.sqrt(0.001) * PSI_I * k ** 0.75 * m ** 0.25
+
+    k = [k_static(60.0, I_rx), k_static(60.0, I_ry), k_static(20.0, I_rz)]
     np.testing.assert_allclose(step["final_rotation_mrad"], np.array([0.5, -0.5, 0.3]) / k * 1e3, rtol=1e-2)
-    np.testing.assert_allclose(step["final_displacement_mm"], np.array([5.0, -5.0, 8.0]) / _k_static("KDHD", 1500.0, 4.0) * 1e3,
-                               rtol=1e-2)
+    k = [k_static(1500.0, m_x), k_static(1500.0, m_y), k_static(1500.0, m_z)]
+    np.testing.assert_allclose(step["final_displacement_mm"], np.array([5.0, -5.0, 8.0]) / k * 1e3, rtol=1e-2)
     # The elbow pushed: the tool holds its pose (the dynamically consistent null space).
+    # (With the motors' inertia in M the dynamically consistent projector passes more of the push to
+    # the tool than on the links alone, 2.2 mrad against 0.3: at rest J_bar^T tau_push depends on M.)
     held = json.loads((tmp_path / "arm_nullspace" / "metrics.json").read_text())
-    assert max(np.abs(held["final_rotation_mrad"])) < 1.0 and max(np.abs(held["final_displacement_mm"])) < 0.1
+    assert max(np.abs(held["final_rotation_mrad"])) < 3.0 and max(np.abs(held["final_displacement_mm"])) < 0.1
 
 
 @pytest.mark.parametrize("changes, error, text", [

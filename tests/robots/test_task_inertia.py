@@ -12,6 +12,7 @@ from helpers import require_module
 
 from kdhd_drake.app.frequency import measure_slowest_mode, rule_mode
 from kdhd_drake.core.task_inertia import principal_inertia, task_space_inertia
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 
@@ -23,7 +24,7 @@ def test_the_pandas_lambda_is_pinocchios_at_five_configurations():
     model = pin.buildModelFromUrdf(str(urdf_path()))
     data = model.createData()
     tool = model.getFrameId("panda_tool")
-    s = load_scenario(SCENARIOS / "arm_pose_step.yaml")
+    s = arm_at_5_ms("arm_pose_step")
     robot = resolve(s).robot
     rng = np.random.default_rng(7)
     for _ in range(5):
@@ -77,7 +78,7 @@ def test_auto_mass_gives_the_3puus_known_platform_inertia_and_the_arms_lambda_di
     r = resolve(with_changes(load_scenario(SCENARIOS / "case_a.yaml"), {"controller.auto_mass": True}))
     assert r.scenario.controller.mass_P == pytest.approx([7.219, 7.219, 12.5], abs=1e-3)
     assert r.tuning_inertia.off_diagonal < 1e-6
-    s = load_scenario(SCENARIOS / "arm_pose_step.yaml")
+    s = arm_at_5_ms("arm_pose_step")
     r = resolve(with_changes(s, {"controller.auto_mass": True}))
     L = r.robot.inertia_at(r.reference.value(0.0).ravel())
     c = r.scenario.controller
@@ -116,7 +117,7 @@ def test_the_predicted_slowest_mode_of_the_panda_is_the_one_fitted_to_its_step_r
     its position part) excites mostly that mode; a damped cosine fitted to the displacement along u
     in the full Drake simulation gives its frequency and damping ratio, which the linearised
     sampled loop predicts to a few per cent."""
-    m = measure_slowest_mode(with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"), {"controller.law": law, "duration": 4.0}))
+    m = measure_slowest_mode(with_changes(arm_at_5_ms("arm_pose_step"), {"controller.law": law, "duration": 4.0}))
     assert m["wn_fit"] == pytest.approx(m["wn"], rel=0.05)
     assert m["zeta_fit"] == pytest.approx(m["zeta"], rel=0.05)
 
@@ -163,7 +164,7 @@ def test_the_modal_half_damping_of_any_order_is_eq_22_axis_by_axis_on_a_diagonal
 
 
 def test_the_modal_design_on_the_masses_diagonal_is_the_principal_one_and_refuses_explicit_dampings():
-    s = with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"), {"controller.law": "KDHD"})
+    s = with_changes(arm_at_5_ms("arm_pose_step"), {"controller.law": "KDHD"})
     principal, modal = resolve(s).gains, resolve(with_changes(s, {"controller.damping_design": "modal"})).gains
     for name in ("D", "HD", "K_effective"):
         np.testing.assert_allclose(getattr(modal, name), getattr(principal, name), rtol=1e-9, atol=1e-9 * np.max(getattr(principal, name)))
@@ -188,7 +189,7 @@ def test_with_auto_mass_and_the_modal_design_the_panda_settles_as_the_rule_says(
     applied to one axis of the mode's stiffness)."""
     import scipy.linalg
 
-    s = with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"), {
+    s = with_changes(arm_at_5_ms("arm_pose_step"), {
         **SOFT, "controller.law": law, "controller.auto_mass": True, "controller.damping_design": "modal", "duration": 6.0})
     r = resolve(s)
     lam = scipy.linalg.eigh(r.gains.K, r.tuning_Lambda_W, eigvals_only=True)

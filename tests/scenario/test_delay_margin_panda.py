@@ -34,3 +34,20 @@ def test_the_predicted_delay_margin_is_where_the_simulated_runs_start_to_grow():
     above = _largest_orientation_error(s, samples + 3)
     assert below < 2.0 * base, (below, base)
     assert above > 10.0 * base, (above, base)
+
+
+@pytest.mark.parametrize("name", ["arm_pose_step", "arm_reorient", "arm_nullspace", "arm_contact", "arm_force_slide", "franka_pose"])
+def test_two_ms_of_delay_change_no_error_of_a_shipped_arm_scenario_by_a_tenth_of_its_peak(name):
+    """The delay a real Franka adds, about a cycle, twice over (issue #45): each error component's
+    largest change over the run below 10% of its own peak, and the linear analysis' margin above
+    the 2 ms (the FCI's torque loop at 1 kHz; gravity left to the robot, as the FCI does)."""
+    s = load_scenario(SCENARIOS / f"{name}.yaml")
+    r = resolve(s)
+    assert r.Ts == 0.001
+    assert scenario_delay_margin(r, linear_loop(s)[1]) > 0.002 * 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        e0 = np.asarray(simulate(s)["e"])
+        e2 = np.asarray(simulate(with_changes(s, {"controller.actuation_delay_samples": 2}))["e"])
+    change = np.max(np.abs(e2 - e0), axis=0) / np.max(np.abs(e0), axis=0)
+    assert np.all(change < 0.10), dict(zip(r.robot.kinematics.task.error_components, np.round(change, 3)))

@@ -5,6 +5,7 @@ import pytest
 from conftest import SCENARIOS
 
 from kdhd_drake.core.errors import ConfigError
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.files import dump_scenario, load_scenario, load_scenario_text
 from kdhd_drake.scenario.resolve import resolve
 
@@ -49,7 +50,7 @@ def test_an_old_file_is_refused_with_the_same_scenario_in_the_new_form():
     new_form = message.split(":\n\n", 1)[1]
     assert "robot: !Serial" in new_form and "serial:" not in new_form and "plant:" not in new_form
     # The scenario written out is the shipped one, key for key (Drake's configs compare by identity).
-    assert dump_scenario(load_scenario_text(new_form)) == dump_scenario(load_scenario(SCENARIOS / "arm_pose_step.yaml"))
+    assert dump_scenario(load_scenario_text(new_form)) == dump_scenario(arm_at_5_ms("arm_pose_step"))
 
 
 def test_migrate_rewrites_an_old_file_and_leaves_a_new_one(tmp_path, capsys):
@@ -58,7 +59,7 @@ def test_migrate_rewrites_an_old_file_and_leaves_a_new_one(tmp_path, capsys):
     old = tmp_path / "old.yaml"
     old.write_text(OLD_ARM)
     assert main(["migrate", str(old)]) == 0
-    assert dump_scenario(load_scenario(old)) == dump_scenario(load_scenario(SCENARIOS / "arm_pose_step.yaml"))
+    assert dump_scenario(load_scenario(old)) == dump_scenario(arm_at_5_ms("arm_pose_step"))
     text = old.read_text()
     assert main(["migrate", str(old)]) == 0 and old.read_text() == text  # already new: unchanged
     assert "unchanged" in capsys.readouterr().out

@@ -12,6 +12,7 @@ from helpers import require_module
 
 from kdhd_drake.core.compiled import CompiledLaw
 from kdhd_drake.core.errors import ConfigError, WorkspaceError
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 
@@ -115,7 +116,7 @@ def test_compiled_arm_model_is_pinocchios_reading_of_the_urdf():
     pin = require_module("pinocchio")
     from kdhd_drake.robots.panda_model import urdf_path
 
-    r = resolve(with_changes(load_scenario(SCENARIOS / "arm_pose_step.yaml"),
+    r = resolve(with_changes(arm_at_5_ms("arm_pose_step"),
                              {"gravity": True, "controller.law": "KD", "robot.nullspace.kind": "none"}))
     compiled = CompiledLaw(r.law)
     model = pin.buildModelFromUrdf(str(urdf_path()))

@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from kdhd_drake.core.errors import ConfigError
 from kdhd_drake.core.force_control import ForceLoop, fractional_integral_of_step, fractional_integral_weights
 from kdhd_drake.core.linear_analysis import controller_state_space, force_loop_on_wall
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
@@ -156,7 +157,7 @@ def test_the_linearised_force_loop_predicts_its_decay_and_where_it_is_stable():
 
 
 def _pose_step(**configs):
-    return dataclasses.replace(load_scenario(SCENARIOS / "arm_pose_step.yaml"), **configs)
+    return dataclasses.replace(arm_at_5_ms("arm_pose_step"), **configs)
 
 
 def test_the_momentum_observer_estimates_a_step_wrench_with_a_first_order_rise():
@@ -181,7 +182,7 @@ def test_the_momentum_observer_estimates_nothing_when_the_arm_moves_fast_without
     # The reorientation (90 degrees while moving 0.1 m, up to 24 N m of effort): no external
     # torque. The sampled observer integrates beta = g - C^T q_dot as held over each sample, so its
     # error is bounded by the change of beta over one sample (from the model, along the run).
-    s = dataclasses.replace(load_scenario(SCENARIOS / "arm_reorient.yaml"), observer=ObserverConfig(gain=50.0))
+    s = dataclasses.replace(arm_at_5_ms("arm_reorient"), observer=ObserverConfig(gain=50.0))
     sig = simulate(s)
     r = sig.resolved
     plant = r.robot.kinematics.plant
@@ -214,7 +215,7 @@ def test_the_force_torque_sensor_reads_minus_the_applied_wrench_in_its_frame():
 
 
 def test_the_force_torque_sensor_reads_the_contact_force_at_rest_and_bias_noise_and_filter_as_set():
-    s = dataclasses.replace(load_scenario(SCENARIOS / "arm_contact.yaml"), force_sensor=ForceSensorConfig())
+    s = dataclasses.replace(arm_at_5_ms("arm_contact"), force_sensor=ForceSensorConfig())
     sig = simulate(s)
     Fc = sig["Fc"][-1]  # on the tool, from the table
     q = sig["x"][-1, :4]
@@ -251,7 +252,7 @@ def test_bad_force_sections_name_their_key():
             resolve(with_changes(base, changes))
     with pytest.raises(ConfigError, match="observer"):
         resolve(dataclasses.replace(base, observer=ObserverConfig()))  # (the 3-PUU: a parallel robot)
-    arm = dataclasses.replace(load_scenario(SCENARIOS / "arm_contact.yaml"), force_sensor=ForceSensorConfig(joint="panda_joint3"))
+    arm = dataclasses.replace(arm_at_5_ms("arm_contact"), force_sensor=ForceSensorConfig(joint="panda_joint3"))
     with pytest.raises(ConfigError, match="force_sensor.joint"):
         simulate(arm)
 

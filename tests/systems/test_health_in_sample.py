@@ -17,6 +17,7 @@ from kdhd_drake.robots.panda_model import urdf_path
 from kdhd_drake.robots.serial import SerialRobot
 from kdhd_drake.robots.stewart import StewartRobot
 from kdhd_drake.scenario import diagram
+from kdhd_drake.scenario.cases import arm_at_5_ms
 from kdhd_drake.scenario.files import load_scenario, with_changes
 from kdhd_drake.scenario.resolve import resolve
 from kdhd_drake.scenario.run import simulate
@@ -47,7 +48,8 @@ def test_the_sample_finds_the_fault_the_plants_observer_found_at_the_same_time_i
     """The other method: the same run with the plant's observer making every check (as before, and
     as the bus's robot program still does), on the plant's own state at the same instants."""
     name, changes, words = FAULTY[case]
-    s = with_changes(load_scenario(SCENARIOS / name), dict(changes, **{"controller.implementation": implementation}))
+    loaded = arm_at_5_ms(name[:-5]) if name.startswith("arm_") else load_scenario(SCENARIOS / name)  # (the fault's numbers at 5 ms)
+    s = with_changes(loaded, dict(changes, **{"controller.implementation": implementation}))
     in_sample = _fault_of(s)
     plain = diagram.add_plant_side
 
