@@ -18,7 +18,7 @@ import numpy as np
 
 from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
-from kdhd_drake.app.plotting import plot_external_coordinates
+from kdhd_drake.app.plotting import law_colour, plot_external_coordinates
 from kdhd_drake.app.reproduce import run_all
 from kdhd_drake.core.contact_metrics import normal_force
 from kdhd_drake.core.metrics import integral_absolute_error, max_abs, settling_time, total_effort
@@ -27,7 +27,6 @@ from kdhd_drake.scenario.files import with_changes
 
 LAWS = ("KD", "KDHD", "KDHDc")
 SCENARIOS = ("arm_reorient", "arm_pose_step", "arm_contact", "arm_nullspace")
-COLORS = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
 # Settling band: 0.2% of the commanded motion (0.2 mm of 0.1 m; 3.1 mrad of 90 degrees). Table 3's 2%
 # is wider than every error of these runs.
 BAND = 0.002
@@ -116,12 +115,12 @@ def _cases_figure(out, sig):
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for law in LAWS:
         s = sig[("arm_pose_step", law)]
-        axes[0].plot(s.t, -s["e"][:, 5] * 1e3, color=COLORS[law], lw=1.2, label=f"{law}: z [mm]")
-        axes[0].plot(s.t, -s["e"][:, 2] * 1e3, color=COLORS[law], lw=1.0, ls="--", label=f"{law}: rz [mrad]")
+        axes[0].plot(s.t, -s["e"][:, 5] * 1e3, color=law_colour(law), lw=1.2, label=f"{law}: z [mm]")
+        axes[0].plot(s.t, -s["e"][:, 2] * 1e3, color=law_colour(law), lw=1.0, ls="--", label=f"{law}: rz [mrad]")
         c = sig[("arm_contact", law)]
-        axes[1].plot(c.t, normal_force(c["Fc"], c["nc"]), color=COLORS[law], lw=1.2, label=law)
+        axes[1].plot(c.t, normal_force(c["Fc"], c["nc"]), color=law_colour(law), lw=1.2, label=law)
         n = sig[("arm_nullspace", law)]
-        axes[2].plot(n.t, np.linalg.norm(n["e"][:, 3:], axis=1) * 1e3, color=COLORS[law], lw=1.2, label=f"{law}: tool |dp| [mm]")
+        axes[2].plot(n.t, np.linalg.norm(n["e"][:, 3:], axis=1) * 1e3, color=law_colour(law), lw=1.2, label=f"{law}: tool |dp| [mm]")
     axes[0].set_title("step wrench on the tool: displacement from the reference", fontsize=10)
     axes[1].set_title("pressing on the table: normal contact force [N]", fontsize=10)
     axes[2].set_title("push on the elbow (2 N): the tool's displacement", fontsize=10)

@@ -16,6 +16,7 @@ import numpy as np
 
 from kdhd_drake.app.cli import script_parser
 from kdhd_drake.app.outputs import atomic_write_text, ensure_writable_dir, save_figure, write_csv
+from kdhd_drake.app.plotting import law_colour
 from kdhd_drake.app.reproduce import run_all
 from kdhd_drake.core.contact_metrics import contact_metrics, normal_force
 from kdhd_drake.scenario.cases import shipped_scenario
@@ -24,7 +25,6 @@ from kdhd_drake.scenario.files import with_changes
 LAWS = ("KD", "KDHD", "KDHDc")
 SCENARIOS = ("contact_press", "contact_impact", "contact_slide")
 COMPARISONS = ("I", "II", "III")
-COLORS = {"KD": "tab:blue", "KDHD": "tab:purple", "KDHDc": "goldenrod"}
 STYLES = {"I": "-", "II": "--", "III": ":"}
 
 
@@ -115,7 +115,7 @@ def _forces_figure(out, sig):
     for ax, name in zip(axes.flat[:3], SCENARIOS):
         for law in LAWS:
             r = sig[(name, law)]
-            ax.plot(r.t, normal_force(r["Fc"], r["nc"]), color=COLORS[law], lw=1, label=law)
+            ax.plot(r.t, normal_force(r["Fc"], r["nc"]), color=law_colour(law), lw=1, label=law)
         ax.set_title(name, fontsize=10)
         ax.set_ylabel("normal contact force [N]")
         ax.set_xlabel("t [s]")
@@ -126,8 +126,8 @@ def _forces_figure(out, sig):
     ax = axes[1, 1]
     for law in LAWS:
         r = sig[("contact_slide", law)]
-        ax.plot(r.t, (r["xd"][:, 0] - r["x"][:, 0]) * 1e3, color=COLORS[law], lw=1, label=f"{law}: x_d - x [mm]")
-        ax.plot(r.t, -r["Fc"][:, 0], color=COLORS[law], lw=1, ls="--", label=f"{law}: friction force [N]")
+        ax.plot(r.t, (r["xd"][:, 0] - r["x"][:, 0]) * 1e3, color=law_colour(law), lw=1, label=f"{law}: x_d - x [mm]")
+        ax.plot(r.t, -r["Fc"][:, 0], color=law_colour(law), lw=1, ls="--", label=f"{law}: friction force [N]")
     ax.set_title("contact_slide: tangential error and friction force (x_W)", fontsize=10)
     ax.set_xlabel("t [s]")
     ax.legend(fontsize=7)
@@ -148,7 +148,7 @@ def _map_figure(out, metrics):
         for comp in COMPARISONS:
             keys = sorted((k for k in metrics if k[0] == "map" and k[1] == law and k[2] == comp), key=lambda k: k[3])
             k_e = [k[3] for k in keys]
-            kw = dict(color=COLORS[law], ls=STYLES[comp], marker="o", ms=3, lw=1.2, label=f"{law}, comparison {comp}")
+            kw = dict(color=law_colour(law), ls=STYLES[comp], marker="o", ms=3, lw=1.2, label=f"{law}, comparison {comp}")
             axes[0].semilogx(k_e, [metrics[k]["overshoot"] for k in keys], **kw)
             axes[1].semilogx(k_e, [metrics[k]["bounces"] for k in keys], **kw)
     axes[0].set_ylabel("peak normal force / steady - 1")

@@ -17,6 +17,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 
+from ..core.compiled import native_available, native_module
 from ..core.errors import ConfigError
 from ..core.fields import documented, with_resolved_types
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, Puu3Kinematics, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
@@ -149,10 +150,9 @@ def platform_inertia(handles: Puu3Handles, x_W, eps: float = 1e-6) -> np.ndarray
     return V.T @ handles.plant.CalcMassMatrix(ctx) @ V
 
 
-try:
-    from kdhd_drake_native import puu3_closure as _compiled_closure
-except ImportError:  # (the compiled laws not built: the same in NumPy)
-    _compiled_closure = None
+# The closure's compiled twin, through the one door to the compiled module (core.compiled); None
+# where the compiled laws are not built (the same in NumPy).
+_compiled_closure = native_module().puu3_closure if native_available() else None
 
 
 def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, float, float]:
