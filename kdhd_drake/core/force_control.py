@@ -79,7 +79,7 @@ class ForceLoop:
     max_offset: float
     memory: int
     offset: float = 0.0
-    history: list = field(default_factory=list)
+    history: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the errors kept, newest first (an array: Drake's state copies it each sample)
 
     def __post_init__(self):
         if not 0.0 < self.lam <= 1.0:
@@ -113,7 +113,7 @@ class ForceLoop:
     def step(self, force: float) -> float:
         """The offset Delta_k for the measured force ``force`` (the loop's state moves on)."""
         e = self.setpoint - force
-        history = [e] + self.history
+        history = np.concatenate(([e], self.history))
         u = self.kp * e + self.ki * self.integral(history)
         step = self.max_speed * self.Ts
         delta = min(max(u, self.offset - step), self.offset + step)
