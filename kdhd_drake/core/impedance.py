@@ -43,6 +43,7 @@ LAW_TERMS = [LawTerms("KD", False, False, "tab:blue"),  # eq. 6
              LawTerms("KDHD", True, False, "tab:purple"),  # eq. 10
              LawTerms("KDHDc", True, True, "goldenrod")]  # eq. 24
 LAWS = [t.name for t in LAW_TERMS]
+_PAPERS = tuple(LAWS)  # (the laws withdraw_law keeps)
 
 
 def declare_law(terms: LawTerms) -> LawTerms:
@@ -59,7 +60,7 @@ def declare_law(terms: LawTerms) -> LawTerms:
 
 def withdraw_law(name: str) -> None:
     """Take back a law :func:`declare_law` added (the paper's three stay)."""
-    if name in ("KD", "KDHD", "KDHDc") or name not in LAWS:
+    if name in _PAPERS or name not in LAWS:
         raise ConfigError("law", name, "a law added with declare_law")
     del LAW_TERMS[LAWS.index(name)]
     LAWS.remove(name)
@@ -198,9 +199,9 @@ class ImpedanceGains:
         """The fractional filter's DC gain: W_alpha(n) / Ts^alpha for truncated GL, else H(1)."""
         return self.dc_gain if self.dc_gain is not None else gl_dc_gain(self.alpha, self.n, self.Ts)
 
-    @property
+    @cached_property
     def terms(self) -> LawTerms:
-        """The law's declaration (:data:`LAW_TERMS`)."""
+        """The law's declaration (:data:`LAW_TERMS`; looked up once: the Python law reads it each sample)."""
         return law_terms(self.law)
 
     @cached_property

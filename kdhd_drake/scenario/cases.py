@@ -25,11 +25,12 @@ def shipped_scenario(name: str) -> Scenario:
 
 
 # The arm scenarios as they were before they took a Franka's 1 kHz (issue #45), for the studies and
-# tests made in that setting: each line of the shipped file that the retune changed, as it was.
-_ARM_AT_5_MS = ((r"(?m)^  Ts: 0\.001.*$", "  Ts: 0.005"), (r"(?m)^  n: 50 .*$", "  n: 10"),
-                (r"(?m)^  auto_mass: true.*$", "  mass: 4.0\n  inertia_R: [0.15, 0.15, 0.01]"),
-                (r"(?m)^  reflected_inertia: .*\n", ""), (r"(?m)^actuators: \{slew_rate_limit: .*\n", ""),
-                (r"(?m)^  k_R: \[30\.0, 30\.0, 10\.0\].*$", "  k_R: [60.0, 60.0, 20.0]"))
+# tests made in that setting: each line of the shipped file that the retune changed, as it was, and
+# whether every arm scenario has it (k_R was halved in arm_force_slide alone).
+_ARM_AT_5_MS = ((r"(?m)^  Ts: 0\.001.*$", "  Ts: 0.005", True), (r"(?m)^  n: 50 .*$", "  n: 10", True),
+                (r"(?m)^  auto_mass: true.*$", "  mass: 4.0\n  inertia_R: [0.15, 0.15, 0.01]", True),
+                (r"(?m)^  reflected_inertia: .*\n", "", True), (r"(?m)^actuators: \{slew_rate_limit: .*\n", "", True),
+                (r"(?m)^  k_R: \[30\.0, 30\.0, 10\.0\].*$", "  k_R: [60.0, 60.0, 20.0]", False))
 
 
 def arm_at_5_ms_text(name: str) -> str:
@@ -39,10 +40,10 @@ def arm_at_5_ms_text(name: str) -> str:
     import re
 
     text = shipped_scenario_path(name).read_text()
-    for pattern, line in _ARM_AT_5_MS:
+    for pattern, line, everywhere in _ARM_AT_5_MS:
         text, count = re.subn(pattern, line, text)
-        if count > 1:
-            raise ValueError(f"{name}: {pattern} matches {count} lines")
+        if count > 1 or (everywhere and count == 0):
+            raise ValueError(f"{name}: {pattern} matches {count} lines (expected {'one' if everywhere else 'one or none'})")
     return text
 
 

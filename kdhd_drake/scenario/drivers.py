@@ -100,6 +100,7 @@ BUS_DRIVERS = [IiwaDriver, PandaDriver]  # kdhd-drake robot / controller
 DRIVER_VARIANTS = BUS_DRIVERS + [LibfrankaDriver]
 DriverVariant = Union[tuple(DRIVER_VARIANTS)]
 DRIVERS = {d.messages: d for d in BUS_DRIVERS}  # by the command line's --messages
+_SHIPPED = tuple(DRIVER_VARIANTS)  # (the drivers withdraw_driver keeps)
 
 
 def driver_or_default(driver, default_driver: str):
@@ -145,7 +146,7 @@ def withdraw_driver(driver: type) -> None:
     """Take back a driver :func:`declare_driver` added (the shipped ones stay)."""
     from ..core.errors import ConfigError
 
-    if driver in (IiwaDriver, PandaDriver, LibfrankaDriver) or driver not in BUS_DRIVERS:
+    if driver in _SHIPPED or driver not in BUS_DRIVERS:
         raise ConfigError("driver", getattr(driver, "__name__", driver), "a driver added with declare_driver")
     BUS_DRIVERS.remove(driver)
     DRIVER_VARIANTS.remove(driver)

@@ -41,9 +41,9 @@ class ForceTracker(LeafSystem):
 
     def _update(self, context, state):
         f = float(self._n @ self._f_in.Eval(context))
-        # A shallow copy: step() builds a new history list and never changes the old one in place,
-        # so the context's loop stays as it was (a deep copy of a whole run's history, each sample,
-        # made a 1 kHz run of 8 s take 12 s).
+        # A shallow copy: step() builds a new history array and never changes the old one in place,
+        # so the context's loop stays as it was (Drake copies the state as well: the history an
+        # array, each copy is one memcpy; core.force_control).
         loop = copy.copy(context.get_abstract_state(self._loop).get_value())
         delta = loop.step(f) if context.get_time() >= self._t0 - 1e-12 else 0.0
         state.get_mutable_abstract_state(self._loop).set_value(loop)
