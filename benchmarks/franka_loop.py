@@ -4,13 +4,13 @@ an idle machine; `make franka-sim` first):
     .venv/bin/python benchmarks/franka_loop.py [--seconds 60]
 
 Side by side, in one run against the same franka-sim (franka_pose's arm, FCI rules on):
-1. ``kdhd-drake franka`` on scenarios/franka_pose.yaml (the compiled law, limitRate, logging);
-2. the least a Python loop through pylibfranka can do: a joint-space hold with the same rate limit
+1. ``kdhd-drake franka --loop cpp`` on scenarios/franka_pose.yaml: the compiled law and libfranka's
+   own limitRate on a C++ thread (kdhd_drake_native._franka, linking the wheel's libfranka);
+2. ``kdhd-drake franka --loop python``: the same cycle through pylibfranka in Python;
+3. the least a Python loop through pylibfranka can do: a joint-space hold with the same rate limit
    (readOnce, a PD on q and dq in NumPy, writeOnce): the floor of the bindings and the Python;
 the controller's cost per cycle (from after readOnce returns to before writeOnce: median, p99,
-max), the least success rate over the run, the reflexes. A C++ loop thread (libpyfranka's way) is
-not built: it needs libfranka's headers, which no registry carries at 0.21.3 (the pylibfranka
-wheel has its shared library only). Prints a Markdown table.
+max), the least success rate over the run, the cycles lost, the reflexes. Prints a Markdown table.
 """
 
 import argparse
@@ -30,7 +30,7 @@ def hold_loop(seconds: float) -> dict:
     """A joint-space hold at the measured pose through pylibfranka: the floor of a Python loop."""
     import pylibfranka as fr
 
-    from kdhd_drake.app.franka import real_time_priority
+    from kdhd_drake.app.franka import lost_cycles, real_time_priority
     from kdhd_drake.core.fci import limit_rate
 
     robot = fr.Robot("127.0.0.1", fr.RealtimeConfig.kIgnore)
@@ -59,7 +59,9 @@ def hold_loop(seconds: float) -> dict:
         reflexes = [str(err)]
     finally:
         gc.enable()
-    return {"cost": cost, "success_min": float(rate[100:].min()), "success_mean": float(rate[100:].mean()), "reflexes": reflexes}
+    done = k + 1 if not reflexes else k
+    return {"cost": cost[:done], "success_min": float(rate[100:done].min()), "success_mean": float(rate[100:done].mean()),
+            "lost": lost_cycles(rate[:done], np.ones(done)), "reflexes": reflexes}
 
 
 def main(argv=None) -> int:
@@ -75,22 +77,23 @@ def main(argv=None) -> int:
     with FrankaSim(scenario, os.environ.get("KDHD_FRANKA_SIM_VENV") or ROOT / ".venv-franka-sim"):
         import tempfile
 
-        with tempfile.TemporaryDirectory() as out:
-            s = run_franka(scenario, out, progress=False)
-            cost = np.loadtxt(Path(out) / "franka_cycles.csv", delimiter=",", skiprows=1)[:, 3] * 1e-6
-        rate = s["control_command_success_rate"]
-        rows.append(("kdhd-drake franka (franka_pose: the compiled Panda law, limitRate, logging)", cost,
-                     (rate["min"], rate["mean"]), [x["names"] for x in s["reflexes"]]))
+        for loop, what in (("cpp", "the compiled law and limitRate on a C++ thread"), ("python", "the same cycle in Python")):
+            with tempfile.TemporaryDirectory() as out:
+                s = run_franka(scenario, out, progress=False, loop=loop)
+                cost = np.loadtxt(Path(out) / "franka_cycles.csv", delimiter=",", skiprows=1)[:, 3] * 1e-6
+            rate = s["control_command_success_rate"]
+            rows.append((f"kdhd-drake franka --loop {loop} (franka_pose: {what})", cost, (rate["min"], rate["mean"]),
+                         s["lost_cycles"], [x["names"] for x in s["reflexes"]]))
         h = hold_loop(args.seconds)
         rows.append(("a joint-space hold in NumPy (the bindings' and Python's floor)", h["cost"], (h["success_min"], h["success_mean"]),
-                     h["reflexes"]))
+                     h["lost"], h["reflexes"]))
     print(f"{args.seconds:g} s at 1 kHz against franka-sim 1.1.7 (FCI rules on), {os.cpu_count()} cores, "
           f"load {os.getloadavg()[0]:.2f} at the end\n")
-    print("| loop | controller median [µs] | p99 [µs] | max [µs] | success rate: least, mean | reflexes |")
-    print("|---|---|---|---|---|---|")
-    for name, cost, (least, mean), reflexes in rows:
+    print("| loop | controller median [µs] | p99 [µs] | max [µs] | success rate: least, mean | cycles lost | reflexes |")
+    print("|---|---|---|---|---|---|---|")
+    for name, cost, (least, mean), lost, reflexes in rows:
         print(f"| {name} | {np.median(cost) * 1e6:.0f} | {np.percentile(cost, 99) * 1e6:.0f} | {cost.max() * 1e6:.0f} | "
-              f"{least:.3f}, {mean:.4f} | {reflexes or 'none'} |")
+              f"{least:.3f}, {mean:.4f} | {lost} | {reflexes or 'none'} |")
     return 0
 
 

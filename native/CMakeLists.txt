@@ -9,6 +9,7 @@ find_package(Python 3.12 COMPONENTS Interpreter Development.Module REQUIRED)
 execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                 OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
+find_package(Threads REQUIRED)
 
 # Eigen (cmeel-eigen), Boost's headers (cmeel-boost) and Pinocchio's headers (libpinocchio) are
 # build requirements, installed by cmeel under <site-packages>/cmeel.prefix. Pinocchio is used
@@ -25,9 +26,37 @@ foreach(header Eigen/Dense boost/variant.hpp pinocchio/algorithm/crba.hpp)
   endif()
 endforeach()
 
-nanobind_add_module(_laws NOMINSIZE src/module.cpp src/step.cpp src/serial.cpp)
-target_include_directories(_laws SYSTEM PRIVATE "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
+# The law's sample and the arms' kinematics, once: in the bindings (_laws) and in the Franka's
+# torque loop (_franka).
+add_library(kdhd_laws STATIC src/step.cpp src/serial.cpp)
+set_target_properties(kdhd_laws PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(kdhd_laws SYSTEM PUBLIC "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 # Pinocchio's own compile definitions (from its pinocchio_headers target)
-target_compile_definitions(_laws PRIVATE BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+target_compile_definitions(kdhd_laws PUBLIC BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
                            BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12)
+
+nanobind_add_module(_laws NOMINSIZE src/module.cpp)
+target_link_libraries(_laws PRIVATE kdhd_laws)
 install(TARGETS _laws LIBRARY DESTINATION kdhd_drake_native)
+
+# The compiled law in libfranka's torque loop, on a C++ thread (kdhd-drake franka --loop cpp): built
+# where pylibfranka is installed beside the build (a build requirement on Linux x86-64 with Python <
+# 3.13, the wheels there are), linked against the libfranka of its wheel, compiled against
+# libfranka's own headers at the wheel's version (third_party/libfranka, Apache-2.0). Found at run
+# time beside it in site-packages ($ORIGIN/../pylibfranka).
+execute_process(COMMAND "${Python_EXECUTABLE}" -c
+                "import pathlib, pylibfranka; print(pathlib.Path(pylibfranka.__file__).resolve().parent)"
+                OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE PYLIBFRANKA_DIR RESULT_VARIABLE pylibfranka_missing
+                ERROR_QUIET)
+find_file(LIBFRANKA_SO libfranka.so.0.21 PATHS "${PYLIBFRANKA_DIR}" NO_DEFAULT_PATH)
+if(pylibfranka_missing EQUAL 0 AND LIBFRANKA_SO)
+  message(STATUS "kdhd_drake_native: the Franka's C++ loop against ${LIBFRANKA_SO}")
+  nanobind_add_module(_franka NOMINSIZE src/franka_loop.cpp)
+  target_include_directories(_franka SYSTEM PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/third_party/libfranka/include")
+  target_link_libraries(_franka PRIVATE kdhd_laws "${LIBFRANKA_SO}" Threads::Threads)
+  target_link_options(_franka PRIVATE "-Wl,-rpath-link,${PYLIBFRANKA_DIR}/../pylibfranka.libs")
+  set_target_properties(_franka PROPERTIES INSTALL_RPATH "$ORIGIN/../pylibfranka" BUILD_WITH_INSTALL_RPATH OFF)
+  install(TARGETS _franka LIBRARY DESTINATION kdhd_drake_native)
+else()
+  message(STATUS "kdhd_drake_native: no pylibfranka beside the build: the Franka's C++ loop is not built")
+endif()

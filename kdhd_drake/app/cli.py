@@ -179,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="send each command as computed (without libfranka's limitRate: a step trips controller_torque_discontinuity)")
     fr.add_argument("--automatic-error-recovery", action="store_true", default=None,
                     help="after a reflex, recover and start a new motion from where the arm is (without it the program stops, exit 4)")
+    fr.add_argument("--loop", choices=("cpp", "python"), default=None,
+                    help="the cycle on a C++ thread (cpp) or in Python through pylibfranka (python); default: the driver's (cpp)")
     fr.add_argument("--duration", type=float, default=None, help="the run's length [s] (default: the scenario's)")
     fr.add_argument("--out", default=None, help="write signals.csv and franka_log.json here")
     fy = sub.add_parser("franka-replay", help="a kdhd-drake franka session (its --out folder) fed to the compiled law offline: "
@@ -316,7 +318,7 @@ def main(argv=None) -> int:
             from .franka import run_franka
 
             summary = run_franka(load_scenario(args.scenario), args.out, args.robot_ip, args.realtime, args.limit_rate,
-                                 args.automatic_error_recovery, args.duration)
+                                 args.automatic_error_recovery, args.duration, loop=args.loop)
             cost = summary["controller_cost_s"] or {}
             rate = summary["control_command_success_rate"] or {"min": float("nan")}
             print(f"franka: {summary['cycles']} cycles, success rate >= {rate['min']:.3f}, "

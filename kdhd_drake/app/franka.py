@@ -1,5 +1,5 @@
-"""``kdhd-drake franka``: the scenario's controller in libfranka's own torque loop, through
-``pylibfranka`` (libfranka 0.21.3 with Python bindings: ``pip install 'kdhd-drake[franka]'``).
+"""``kdhd-drake franka``: the scenario's controller in libfranka's own torque loop (libfranka
+0.21.3, in the pylibfranka wheel: ``pip install 'kdhd-drake[franka]'``).
 
 Each cycle of the robot's 1 kHz loop (``ActiveControl.readOnce`` / ``writeOnce``): the compiled
 law at the sample of the robot's own clock (``RobotState.time``), from its measured ``q`` and
@@ -9,29 +9,34 @@ it bites), then sent. A reflex (libfranka's ControlException) is logged with its
 ``automatic_error_recovery`` the program recovers and starts a new motion from where the arm is,
 else it stops. Ctrl-C ends the motion (``motion_finished``) and writes what was logged.
 
+Two loops run that cycle (``driver.loop``): ``cpp`` (the default), a C++ thread of
+``kdhd_drake_native._franka`` linking the wheel's libfranka, with nothing of the interpreter
+between the robot's read and our command (libpyfranka's reason: a GC or GIL pause over 1 ms
+trips a reflex on a real arm); and ``python``, pylibfranka's bindings in this interpreter (the
+collector off while it runs), the cpp loop's specification. benchmarks/franka_loop.py measures
+both side by side.
+
 A real arm starts where it is: the reference and the null-space posture start at the measured
 pose (the scenario's trajectory is moved there, its shape kept), and a reference faster than the
 driver's ``max_reference_speed`` (a step) is refused before the robot moves.
-
-The Python loop costs a few tens of µs a cycle (measured by benchmarks/franka_loop.py): the
-compiled call, the rate limit and the bindings; a GC pause is the risk libpyfranka's C++ loop
-thread avoids (this program disables the collector while it runs).
 """
 
 from __future__ import annotations
 
 import gc
+import json
 import time
 
 import numpy as np
 
 from ..core.compiled import CompiledLaw
-from ..core.errors import ConfigError
+from ..core.errors import ConfigError, WorkspaceError
 from ..core.fci import DELTA_T, limit_rate
 from ..scenario.drivers import LibfrankaDriver
 from ..scenario.files import with_changes
 
 REALTIME = ("enforce", "ignore")
+LOOPS = ("cpp", "python")  # driver.loop: the C++ loop thread, or pylibfranka's readOnce/writeOnce in Python
 
 
 def franka_module():
@@ -54,6 +59,8 @@ def libfranka_driver(scenario, **overrides) -> LibfrankaDriver:
         raise ConfigError("driver.realtime", driver.realtime, f"one of {', '.join(REALTIME)}")
     if not driver.robot_ip:
         raise ConfigError("driver.robot_ip", driver.robot_ip, "the robot's address (or --robot-ip)")
+    if driver.loop not in LOOPS:
+        raise ConfigError("driver.loop", driver.loop, f"one of {', '.join(LOOPS)}")
     if not driver.max_reference_speed > 0:
         raise ConfigError("driver.max_reference_speed", driver.max_reference_speed, "a speed > 0 [m/s, rad/s]")
     return driver
@@ -148,8 +155,184 @@ def _error_names(errors) -> list[str]:
                   and getattr(errors, n))
 
 
+def franka_loop_module():
+    """``kdhd_drake_native._franka`` (the C++ loop), or a ConfigError that says why it is missing."""
+    import ctypes
+    import importlib.util
+    from pathlib import Path
+
+    try:
+        import kdhd_drake_native  # noqa: F401  (the laws' types first: the loop takes their Law)
+
+        # The wheel's libfranka loaded from wherever pylibfranka is installed (the module finds it
+        # beside itself in site-packages, $ORIGIN/../pylibfranka; not where they are installed apart).
+        spec = importlib.util.find_spec("pylibfranka")
+        for where in (spec.submodule_search_locations or []) if spec else []:
+            if (Path(where) / "libfranka.so.0.21").exists():
+                ctypes.CDLL(str(Path(where) / "libfranka.so.0.21"), mode=ctypes.RTLD_GLOBAL)
+                break
+        from kdhd_drake_native import _franka
+    except (ImportError, OSError) as err:
+        raise ConfigError("driver.loop", "cpp", (
+            "the C++ loop, which is not built here (kdhd_drake_native._franka: " + str(err) + "): it is built with the compiled "
+            "laws where pylibfranka's wheel exists (Linux x86-64, Python 3.12); or set driver.loop: python (--loop python)")) from err
+    return _franka
+
+
+class _Session:
+    """What a session holds: the buffers both loops fill, each cycle's row (made before the motion:
+    the loop allocates nothing but the bindings' lists)."""
+
+    def __init__(self, n: int, nq: int, law: CompiledLaw):
+        self.q, self.dq, self.command, self.tau_J_d = (np.zeros((n, nq)) for _ in range(4))
+        self.diag = np.zeros((n, law.diagnostics_size))
+        self.t, self.success, self.cost, self.motion = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        for buffer in (self.q, self.dq, self.command, self.tau_J_d, self.diag, self.t, self.success, self.cost, self.motion):
+            buffer.fill(1)  # (every page touched now: a first touch inside the loop is a page fault, a large one a stall)
+            buffer.fill(0)
+        self.k, self.motions, self.reflexes, self.events = 0, 0, [], []
+
+
+def _reflex(t_s: float, names: list[str], what: str) -> dict:
+    return {"t_s": t_s, "names": names or [what.split("[")[-1].strip('"] ')], "what": what}
+
+
+class _PythonLoop:
+    """pylibfranka's ``readOnce`` / ``writeOnce`` in Python: the program's specification."""
+
+    name = "python: pylibfranka's readOnce/writeOnce in this interpreter (the garbage collector off)"
+
+    def __init__(self, driver):
+        self.fr = fr = franka_module()
+        config = fr.RealtimeConfig.kIgnore if driver.realtime == "ignore" else fr.RealtimeConfig.kEnforce
+        self.robot = fr.Robot(driver.robot_ip, config)
+
+    def state(self):
+        """(in a reflex, the last motion's error names, q) of the robot now."""
+        s = self.robot.read_once()
+        return s.robot_mode == self.fr.RobotMode.Reflex, _error_names(s.last_motion_errors), np.array(s.q, dtype=float)
+
+    def recover(self):
+        self.robot.automatic_error_recovery()
+
+    def run(self, law, reference, reference_dot, joint_velocity, driver, S: _Session, Ts: float, progress: bool) -> None:
+        fr, robot, n = self.fr, self.robot, len(reference)
+        velocity = reference_dot is not None
+        history, history_new, tau = np.zeros(law.state_size), np.zeros(law.state_size), np.zeros(S.q.shape[1])
+        S.events.append((0.0, f"real-time priority: {real_time_priority()}"))
+        started, k = False, 0
+        gc_was = gc.isenabled()
+        gc.disable()  # (a collection inside the loop is a pause of milliseconds: the FCI's 1 ms would be lost)
+        try:
+            while k < n:
+                control = robot.start_torque_control()
+                S.motions += 1
+                t0, first = None, True
+                try:
+                    while k < n:
+                        state, _ = control.readOnce()
+                        c0 = time.perf_counter()
+                        t_robot = state.time.to_sec()
+                        if t0 is None:
+                            t0 = t_robot - k * Ts  # (the motion's clock continues the session's samples)
+                        q, dq = S.q[k], S.dq[k]
+                        q[:] = state.q
+                        dq[:] = state.dq
+                        law.step_into(history, started, q, reference[k], dq if joint_velocity else None,
+                                      reference_dot[k] if velocity else None, history_new, S.diag[k], tau)
+                        history, history_new = history_new, history
+                        started = True
+                        command, last = S.command[k], S.tau_J_d[k]
+                        last[:] = state.tau_J_d if first is False else 0.0  # (the robot's last command; 0 at a motion's start)
+                        if driver.limit_rate:  # libfranka's limitRate, from it
+                            limit_rate(tau, last, out=command)
+                        else:
+                            command[:] = tau
+                        first = False
+                        torques = fr.Torques(command.tolist())
+                        finished = k == n - 1
+                        if finished:
+                            torques.motion_finished = True
+                        S.cost[k] = time.perf_counter() - c0
+                        control.writeOnce(torques)
+                        S.t[k], S.motion[k] = t_robot - t0, S.motions
+                        S.success[k] = state.control_command_success_rate
+                        k += 1
+                        S.k = k
+                        if progress and k % 1000 == 0:
+                            print(f"franka: t = {k * Ts:.3f} s, success rate {state.control_command_success_rate:.3f}", flush=True)
+                        if finished:
+                            break
+                except fr.ControlException as err:
+                    control = None  # (the aborted motion's handle released: libfranka allows one control at a time)
+                    _, names, _ = self.state()
+                    S.reflexes.append(_reflex(k * Ts, names, str(err)))
+                    S.events.append((k * Ts, f"reflex: {', '.join(S.reflexes[-1]['names'])}"))
+                    print(f"franka: t = {k * Ts:.3f} s: the robot stopped the motion: {err}", flush=True)
+                    if not driver.automatic_error_recovery:
+                        break
+                    self.recover()
+                    S.events.append((k * Ts, "automatic error recovery: a new motion from where the arm is"))
+                    started = False  # (the law starts afresh at the measured pose: its history would be stale)
+        except KeyboardInterrupt:
+            S.events.append((k * Ts, "stopped by Ctrl-C: the motion ended"))
+            try:
+                robot.stop()
+            except Exception:  # noqa: BLE001 - the robot may have ended it already
+                pass
+        finally:
+            if gc_was:
+                gc.enable()
+
+
+class _CppLoop:
+    """The same cycle on a C++ thread (``kdhd_drake_native._franka.TorqueLoop``: the compiled law's
+    sample and libfranka's own ``limitRate``, no interpreter between the read and the command);
+    this thread waits, prints the progress and turns Ctrl-C into the motion's end."""
+
+    name = "cpp: the compiled law and libfranka's limitRate on a C++ thread (kdhd_drake_native._franka)"
+
+    def __init__(self, driver):
+        franka_module()  # (the wheel's libfranka, which the loop links, is pylibfranka's)
+        self.loop = franka_loop_module().TorqueLoop(driver.robot_ip, driver.realtime == "enforce")
+
+    def state(self):
+        s = self.loop.read_once()
+        return bool(s["reflex"]), json.loads(s["last_motion_errors"]), np.array(s["q"], dtype=float)
+
+    def recover(self):
+        self.loop.automatic_error_recovery()
+
+    def run(self, law, reference, reference_dot, joint_velocity, driver, S: _Session, Ts: float, progress: bool) -> None:
+        law.start()  # (the posture the compiled law holds outside its state, as step_into sets it at a first sample)
+        self.loop.start(law.native, np.ascontiguousarray(reference), None if reference_dot is None else np.ascontiguousarray(reference_dot),
+                        S.q, S.dq, S.command, S.tau_J_d, S.diag, S.t, S.success, S.cost, S.motion, joint_velocity,
+                        driver.limit_rate, driver.automatic_error_recovery, REAL_TIME_PRIORITY)
+        shown = 0
+        try:
+            while not self.loop.wait(0.1):
+                k = self.loop.cycles
+                if progress and k // 1000 > shown:
+                    shown = k // 1000
+                    print(f"franka: t = {shown * 1000 * Ts:.3f} s, success rate {self.loop.last_success_rate:.3f}", flush=True)
+        except KeyboardInterrupt:
+            self.loop.request_stop()  # (its next cycle sends motion_finished)
+            self.loop.wait(60.0)
+        got = self.loop.result()
+        S.k, S.motions = int(got["cycles"]), int(got["motions"])
+        for k, names, what in got["reflexes"]:
+            S.reflexes.append(_reflex(k * Ts, json.loads(names), what))
+            print(f"franka: t = {k * Ts:.3f} s: the robot stopped the motion: {what}", flush=True)
+        S.events.extend((k * Ts, what) for k, what in got["events"])
+        if got["error"]:
+            raise RuntimeError(f"libfranka ended the session at t = {S.k * Ts:.3f} s: {got['error']}")
+        if got["fault"]:
+            raise WorkspaceError(f"the compiled law at t = {S.k * Ts:.3f} s: {got['fault']}")
+
+
 def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | None = None, limit_rate_on: bool | None = None,
-               automatic_error_recovery: bool | None = None, duration: float | None = None, progress: bool = True) -> dict:
+               automatic_error_recovery: bool | None = None, duration: float | None = None, progress: bool = True,
+               loop: str | None = None) -> dict:
     """``kdhd-drake franka``: run ``scenario``'s controller on the Franka at ``robot_ip`` (the
     driver's, or this); returns the session's summary (and writes signals.csv and franka_log.json
     into ``out``). See the module's docstring."""
@@ -157,126 +340,51 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
     from ..scenario.resolve import resolve
     from .outputs import ensure_writable_dir, write_csv, write_json, write_signals_csv
 
-    fr = franka_module()
     driver = libfranka_driver(scenario, robot_ip=robot_ip, realtime=realtime, limit_rate=limit_rate_on,
-                              automatic_error_recovery=automatic_error_recovery)
+                              automatic_error_recovery=automatic_error_recovery, loop=loop)
     if duration is not None:
         scenario = with_changes(scenario, {"duration": float(duration)})
     if abs(scenario.controller.Ts - DELTA_T) > 1e-12:
         raise ConfigError("controller.Ts", scenario.controller.Ts, f"{DELTA_T:g} s: the FCI's cycle (one command a cycle)")
     if out is not None:
         out = ensure_writable_dir(out)
-    config = fr.RealtimeConfig.kIgnore if driver.realtime == "ignore" else fr.RealtimeConfig.kEnforce
-    robot = fr.Robot(driver.robot_ip, config)
-    first_state = robot.read_once()
-    if first_state.robot_mode == fr.RobotMode.Reflex:  # (a reflex latched before this session)
-        names = _error_names(first_state.last_motion_errors)
+    robot = _CppLoop(driver) if driver.loop == "cpp" else _PythonLoop(driver)
+    in_reflex, names, _ = robot.state()
+    if in_reflex:  # (a reflex latched before this session)
         if not driver.automatic_error_recovery:
             raise ConfigError("--automatic-error-recovery", False, (
                 f"true, or a recovery first: the robot is in a reflex ({', '.join(names) or 'its last motion aborted'}) and "
                 "refuses a motion until an error recovery"))
-        robot.automatic_error_recovery()
-    q0 = np.array(robot.read_once().q, dtype=float)
+        robot.recover()
+    q0 = robot.state()[2]
     s = at_measured_pose(scenario, q0)
     r = resolve(s)
     reference, reference_dot = r.reference_samples()
     check_reference(r, reference, driver.max_reference_speed)
     law = CompiledLaw(r.law)
     nq, Ts, n = 7, r.Ts, r.n_samples
-    velocity = reference_dot is not None
-    history, history_new = np.zeros(law.state_size), np.zeros(law.state_size)
-    diag = np.zeros((n, law.diagnostics_size))
-    # (every buffer made before the motion: the loop allocates only the bindings' lists)
-    tau_log, q_log, dq_log, t_log, motion_log = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq)), np.zeros(n), np.zeros(n, int)
-    tau, last_log = np.zeros(nq), np.zeros((n, nq))
-    cost, success_log = np.zeros(n), np.zeros(n)
-    joint_velocity = velocity or r.law.kinematics.needs_joint_velocity
-    for buffer in (diag, tau_log, q_log, dq_log, last_log, t_log, motion_log, cost, success_log):
-        buffer.fill(1)  # (every page touched now: a first touch inside the loop is a page fault, a large one a stall)
-        buffer.fill(0)
+    joint_velocity = reference_dot is not None or r.law.kinematics.needs_joint_velocity
+    S = _Session(n, nq, law)
     # A first sample before the motion, into scratch buffers (not kept): what a first call costs
     # (the model's caches, the allocations) is paid before the robot's 1 ms cycles start.
     law.step_into(np.zeros(law.state_size), False, q0, reference[0], np.zeros(nq) if joint_velocity else None,
-                  reference_dot[0] if velocity else None, np.zeros(law.state_size), np.zeros(law.diagnostics_size), np.zeros(nq))
-    reflexes, events = [], []
-    k, started, motions = 0, False, 0
-    priority = real_time_priority()
-    events.append((0.0, f"real-time priority: {priority}"))
-    gc_was = gc.isenabled()
-    gc.disable()  # (a collection inside the loop is a pause of milliseconds: the FCI's 1 ms would be lost)
-    try:
-        while k < n:
-            control = robot.start_torque_control()
-            motions += 1
-            t0, first = None, True
-            try:
-                while k < n:
-                    state, _ = control.readOnce()
-                    c0 = time.perf_counter()
-                    t_robot = state.time.to_sec()
-                    if t0 is None:
-                        t0 = t_robot - k * Ts  # (the motion's clock continues the session's samples)
-                    q, dq = q_log[k], dq_log[k]
-                    q[:] = state.q
-                    dq[:] = state.dq
-                    law.step_into(history, started, q, reference[k], dq if joint_velocity else None,
-                                  reference_dot[k] if velocity else None, history_new, diag[k], tau)
-                    history, history_new = history_new, history
-                    started = True
-                    command = tau_log[k]
-                    last = last_log[k]
-                    last[:] = state.tau_J_d if first is False else 0.0  # (the robot's last command; 0 at a motion's start)
-                    if driver.limit_rate:  # libfranka's limitRate, from it
-                        limit_rate(tau, last, out=command)
-                    else:
-                        command[:] = tau
-                    first = False
-                    torques = fr.Torques(command.tolist())
-                    finished = k == n - 1
-                    if finished:
-                        torques.motion_finished = True
-                    cost[k] = time.perf_counter() - c0
-                    control.writeOnce(torques)
-                    t_log[k], motion_log[k] = t_robot - t0, motions
-                    success_log[k] = state.control_command_success_rate
-                    k += 1
-                    if progress and k % 1000 == 0:
-                        print(f"franka: t = {k * Ts:.3f} s, success rate {state.control_command_success_rate:.3f}", flush=True)
-                    if finished:
-                        break
-            except fr.ControlException as err:
-                control = None  # (the aborted motion's handle released: libfranka allows one control at a time)
-                state = robot.read_once()
-                names = _error_names(state.last_motion_errors) or [str(err).split("[")[-1].strip('"] ')]
-                reflexes.append({"t_s": k * Ts, "names": names, "what": str(err)})
-                events.append((k * Ts, f"reflex: {', '.join(names)}"))
-                print(f"franka: t = {k * Ts:.3f} s: the robot stopped the motion: {err}", flush=True)
-                if not driver.automatic_error_recovery:
-                    break
-                robot.automatic_error_recovery()
-                events.append((k * Ts, "automatic error recovery: a new motion from where the arm is"))
-                started = False  # (the law starts afresh at the measured pose: its history would be stale)
-    except KeyboardInterrupt:
-        events.append((k * Ts, "stopped by Ctrl-C: the motion ended"))
-        try:
-            robot.stop()
-        except Exception:  # noqa: BLE001 - the robot may have ended it already
-            pass
-    finally:
-        if gc_was:
-            gc.enable()
-    done = cost[:k]
-    window = success_log[100:k]  # (the rate is over the last 100 cycles: from the 100th on)
-    lost = lost_cycles(success_log[:k], motion_log[:k])
-    commanded = split_diagnostics(diag[:k], r.law.kinematics)["tau_cmd"]  # the law's, before the limit
-    limited_at = np.flatnonzero(np.any(np.abs(tau_log[:k] - commanded) > 1e-9, axis=1))  # (last + (tau - last): tau to round-off)
+                  reference_dot[0] if reference_dot is not None else None, np.zeros(law.state_size), np.zeros(law.diagnostics_size),
+                  np.zeros(nq))
+    S.events.append((0.0, f"loop: {robot.name}"))
+    robot.run(law, reference, reference_dot, joint_velocity, driver, S, Ts, progress)
+    k = S.k
+    done = S.cost[:k]
+    window = S.success[100:k]  # (the rate is over the last 100 cycles: from the 100th on)
+    lost = lost_cycles(S.success[:k], S.motion[:k])
+    commanded = split_diagnostics(S.diag[:k], r.law.kinematics)["tau_cmd"]  # the law's, before the limit
+    limited_at = np.flatnonzero(np.any(np.abs(S.command[:k] - commanded) > 1e-9, axis=1))  # (last + (tau - last): tau to round-off)
     # each command's change from the one before in the same motion (a motion's first: from 0, tau_J_d at its start)
-    before = np.vstack([np.zeros(nq), tau_log[:k - 1]]) if k else np.zeros((0, nq))
+    before = np.vstack([np.zeros(nq), S.command[:k - 1]]) if k else np.zeros((0, nq))
     if k:
-        before[np.r_[True, motion_log[1:k] != motion_log[:k - 1]]] = 0.0
-    rates = np.max(np.abs(tau_log[:k] - before), axis=1) / DELTA_T if k else np.zeros(0)
-    summary = {"scenario": r.scenario.name, "robot_ip": driver.robot_ip, "cycles": k, "motions": motions,
-               "reflexes": reflexes, "rate_limited_cycles": int(limited_at.size), "limit_rate": driver.limit_rate,
+        before[np.r_[True, S.motion[1:k] != S.motion[:k - 1]]] = 0.0
+    rates = np.max(np.abs(S.command[:k] - before), axis=1) / DELTA_T if k else np.zeros(0)
+    summary = {"scenario": r.scenario.name, "robot_ip": driver.robot_ip, "loop": driver.loop, "cycles": k, "motions": S.motions,
+               "reflexes": S.reflexes, "rate_limited_cycles": int(limited_at.size), "limit_rate": driver.limit_rate,
                "largest_command_rate_Nm_per_s": float(rates.max()) if k else 0.0,
                # (the robot's rate over its last 100 cycles, each cycle: its least, its mean over the run, its last)
                "control_command_success_rate": {"min": float(window.min()), "mean": float(window.mean()),
@@ -286,15 +394,15 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
                "controller_cost_s": {"median": float(np.median(done)), "p99": float(np.percentile(done, 99)),
                                      "max": float(done.max())} if k else None,
                "start_q": q0.tolist(), "start": "the reference and the null-space posture at the measured pose",
-               "events": [{"t_s": t, "what": w} for t, w in events]}
+               "events": [{"t_s": t, "what": w} for t, w in S.events]}
     if out is not None and k:
         rows = slice(0, k)
-        signals = {"t": np.arange(k) * Ts, "q": q_log[rows], "tau": tau_log[rows], **split_diagnostics(diag[rows], r.law.kinematics)}
+        signals = {"t": np.arange(k) * Ts, "q": S.q[rows], "tau": S.command[rows], **split_diagnostics(S.diag[rows], r.law.kinematics)}
         write_signals_csv(out / "signals.csv", r, signals)
         # each cycle's timing: the robot's clock (a step of 2 ms: the robot stepped twice on one command),
         # the success rate the robot reported, the controller's cost, the motion it belongs to
         write_csv(out / "franka_cycles.csv", ["k", "t_robot_s", "control_command_success_rate", "controller_cost_us", "motion"],
-                  np.column_stack([np.arange(k), t_log[rows], success_log[rows], cost[rows] * 1e6, motion_log[rows]]).tolist())
+                  np.column_stack([np.arange(k), S.t[rows], S.success[rows], S.cost[rows] * 1e6, S.motion[rows]]).tolist())
         write_json(out / "franka_log.json", summary)
         # the session, for replay_franka: the scenario as it ran (moved to the measured pose) and what
         # each cycle read and sent
@@ -302,8 +410,8 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
         from .outputs import atomic_write_text
 
         atomic_write_text(out / "scenario_run.yaml", dump_scenario(s))
-        np.savez_compressed(out / "franka_session.npz", q=q_log[rows], dq=dq_log[rows], tau_J_d=last_log[rows],
-                            command=tau_log[rows], motion=motion_log[rows], limit_rate=driver.limit_rate)
+        np.savez_compressed(out / "franka_session.npz", q=S.q[rows], dq=S.dq[rows], tau_J_d=S.tau_J_d[rows],
+                            command=S.command[rows], motion=S.motion[rows].astype(int), limit_rate=driver.limit_rate)
     return summary
 
 
@@ -322,7 +430,13 @@ def replay_franka(session) -> dict:
     for name in ("scenario_run.yaml", "franka_session.npz"):
         if not (session / name).exists():
             raise ConfigError("session", str(session), f"a folder kdhd-drake franka --out wrote (no {name} there)")
-    r = resolve(load_scenario(session / "scenario_run.yaml"))
+    import warnings
+
+    from ..core.errors import ScenarioWarning
+
+    with warnings.catch_warnings():  # (the session's file is a dump, every key written: no user's choice to warn of)
+        warnings.simplefilter("ignore", ScenarioWarning)
+        r = resolve(load_scenario(session / "scenario_run.yaml"))
     with np.load(session / "franka_session.npz") as npz:
         rec = {name: npz[name] for name in npz.files}  # (read once: an NpzFile reads an array again at each access)
     law = CompiledLaw(r.law)

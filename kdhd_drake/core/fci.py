@@ -33,13 +33,18 @@ JOINT_VELOCITY = "joint_velocity_violation"
 
 def limit_rate(tau_commanded, tau_last, max_rate: float = MAX_TORQUE_RATE - LIMIT_EPS, dt: float = DELTA_T,
                out: np.ndarray | None = None) -> np.ndarray:
-    """libfranka's ``limitRate`` for torques: each joint's change from ``tau_last`` (the robot's
-    last command, ``tau_J_d``) clamped to +-``max_rate`` dt; into ``out`` (float64, not an input) if given."""
+    """libfranka's ``limitRate`` for torques, in its own arithmetic: each joint's rate of change from
+    ``tau_last`` (the robot's last command, ``tau_J_d``), (tau - tau_last) / dt, clamped to
+    +-``max_rate``, times dt, added to ``tau_last``; into ``out`` (float64, not an input) if given.
+    A command not finite is refused, as libfranka refuses it."""
     tau_last = np.asarray(tau_last, dtype=float)
-    step = max_rate * dt
+    if not np.all(np.isfinite(tau_commanded)):
+        raise ValueError(f"a torque command not finite: {np.asarray(tau_commanded).tolist()} (libfranka refuses it)")
     out = np.empty(tau_last.shape) if out is None else out
     np.subtract(tau_commanded, tau_last, out=out)
-    np.clip(out, -step, step, out=out)
+    np.divide(out, dt, out=out)
+    np.clip(out, -max_rate, max_rate, out=out)
+    np.multiply(out, dt, out=out)
     return np.add(tau_last, out, out=out)
 
 

@@ -89,6 +89,10 @@ class LibfrankaDriver:
         "(a step then trips controller_torque_discontinuity)."))
     automatic_error_recovery: bool = documented(False, doc=(
         "After a reflex, libfranka's automaticErrorRecovery and a new motion from where the arm is; false: stop."))
+    loop: str = documented("cpp", doc=(
+        "Who runs the 1 kHz cycle: `cpp`, a C++ thread linking the wheel's libfranka (the compiled law and libfranka's own "
+        "limitRate, no interpreter between the read and the command; built with the compiled laws where pylibfranka's wheel "
+        "exists), or `python`, pylibfranka's readOnce/writeOnce in Python (the same cycle, the cpp loop's specification)."))
     max_reference_speed: float = documented(0.5, unit="m/s", doc=(
         "A reference faster than this between two samples (a step) is refused before the robot moves."))
 

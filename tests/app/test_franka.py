@@ -10,7 +10,9 @@ server on 127.0.0.1, started and stopped here.
   same scenario in our Drake plant against franka-sim's logged motion, to a bound from what differs;
 * without the rate limit: the reflex named in the log, and the program answering after recovery;
 * a reflex latched before a session is refused without --automatic-error-recovery, and Ctrl-C ends
-  a session cleanly, its log written."""
+  a session cleanly, its log written;
+* each of the two loops (the C++ thread, the default, and pylibfranka in Python), and the C++ loop's
+  headers (libfranka's own, vendored) read the state as the wheel's bindings do."""
 
 import json
 import os
@@ -56,23 +58,35 @@ def _columns(data, prefix):
     return np.array([data[c] for c in data.dtype.names if c.startswith(prefix)]).T
 
 
-@pytest.fixture(scope="module")
-def ten_seconds(franka_sim, tmp_path_factory):
-    """The shipped scenario for 10 s through libfranka: (its log, its signals)."""
-    out = tmp_path_factory.mktemp("franka_10s")
-    done = subprocess.run(EXE + ["franka", str(SCENARIO), "--duration", "10", "--out", str(out)], capture_output=True,
+def _ten_seconds(out, loop):
+    done = subprocess.run(EXE + ["franka", str(SCENARIO), "--duration", "10", "--loop", loop, "--out", str(out)], capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
     return json.loads((out / "franka_log.json").read_text()), _signals(out / "signals.csv"), out
 
 
-def test_a_shipped_scenario_runs_10_s_on_franka_sim_without_a_reflex_and_inside_the_fcis_rules(ten_seconds):
-    log, sig, out = ten_seconds
+@pytest.fixture(scope="module")
+def ten_seconds(franka_sim, tmp_path_factory):
+    """The shipped scenario for 10 s through libfranka, the C++ loop (the default): (its log, its signals, its folder)."""
+    return _ten_seconds(tmp_path_factory.mktemp("franka_10s"), "cpp")
+
+
+@pytest.fixture(scope="module")
+def ten_seconds_python(franka_sim, tmp_path_factory):
+    """The same through pylibfranka's bindings in Python (the C++ loop's specification)."""
+    return _ten_seconds(tmp_path_factory.mktemp("franka_10s_python"), "python")
+
+
+@pytest.mark.parametrize("session", ["ten_seconds", "ten_seconds_python"])
+def test_a_shipped_scenario_runs_10_s_on_franka_sim_without_a_reflex_and_inside_the_fcis_rules(session, request):
+    log, sig, out = request.getfixturevalue(session)
     assert log["reflexes"] == [] and log["motions"] == 1 and log["cycles"] == 10001
+    assert log["loop"] == ("cpp" if session == "ten_seconds" else "python")
     # (the robot's rate over the last 100 cycles, averaged over the run: the cycles answered in time.
-    # The issue's 0.99 is not reliably met on a 2-core machine with franka-sim beside: measured 0.959
-    # to 1.0 run to run, 0.988 once inside the full suite; what franka-sim loses is its own timing.)
-    assert log["control_command_success_rate"]["mean"] >= 0.98, log["control_command_success_rate"]
+    # The C++ loop meets the issue's 0.99; the Python loop did not reliably on a 2-core machine with
+    # franka-sim beside: measured 0.959 to 1.0 run to run, 0.988 once inside the full suite. What is
+    # lost then is franka-sim's own timing as much as ours: it shares the two cores.)
+    assert log["control_command_success_rate"]["mean"] >= (0.99 if log["loop"] == "cpp" else 0.98), log["control_command_success_rate"]
     tau = _columns(sig, "tau_")
     assert tau.shape == (10001, 7)
     assert np.all(np.abs(tau) <= LIMITS)
@@ -163,11 +177,13 @@ def test_the_same_scenario_in_our_drake_plant_agrees_with_franka_sims_logged_mot
             assert np.min(np.ptp(ours(0)[:, :3], axis=0)) > 0.015 and np.min(np.ptp(ours(0)[:, [3, 5]], axis=0)) > 0.05
 
 
-def test_the_session_replays_offline_to_the_bit(ten_seconds):
+@pytest.mark.parametrize("session", ["ten_seconds", "ten_seconds_python"])
+def test_the_session_replays_offline_to_the_bit(session, request):
     """The recorded q, dq and tau_J_d of every cycle through the compiled law and the rate limit
-    offline (kdhd-drake franka-replay) give the commands the session sent, to the bit; a command
-    changed in the record is found."""
-    _, sig, out = ten_seconds
+    offline (kdhd-drake franka-replay: Python's calls of the compiled law, core.fci.limit_rate) give
+    the commands the session sent, to the bit, from either loop (the C++ loop's own calls and
+    libfranka's own limitRate); a command changed in the record is found."""
+    _, sig, out = request.getfixturevalue(session)
     done = subprocess.run(EXE + ["franka-replay", str(out)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and "10001 cycles, largest difference from the commands sent 0 N m" in done.stdout, done.stdout
     rec = dict(np.load(out / "franka_session.npz"))
@@ -178,10 +194,11 @@ def test_the_session_replays_offline_to_the_bit(ten_seconds):
     assert replay_franka(out)["largest_command_difference_Nm"] == pytest.approx(1e-12, rel=1e-3)
 
 
-def test_without_the_rate_limit_the_reflex_is_named_and_the_program_answers_after_recovery(franka_sim, tmp_path):
+@pytest.mark.parametrize("loop", ["cpp", "python"])
+def test_without_the_rate_limit_the_reflex_is_named_and_the_program_answers_after_recovery(franka_sim, tmp_path, loop):
     out = tmp_path / "no_limit"
     done = subprocess.run(EXE + ["franka", str(SCENARIO), "--duration", "0.3", "--no-limit-rate", "--automatic-error-recovery",
-                                 "--out", str(out)], capture_output=True, text=True, timeout=300)
+                                 "--loop", loop, "--out", str(out)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     log = json.loads((out / "franka_log.json").read_text())
     assert log["reflexes"] and log["reflexes"][0]["names"] == ["controller_torque_discontinuity"], log["reflexes"]
@@ -189,9 +206,10 @@ def test_without_the_rate_limit_the_reflex_is_named_and_the_program_answers_afte
     assert "controller_torque_discontinuity" in done.stdout
 
 
-def test_ctrl_c_ends_a_session_cleanly_with_its_log_written(franka_sim, tmp_path):
+@pytest.mark.parametrize("loop", ["cpp", "python"])
+def test_ctrl_c_ends_a_session_cleanly_with_its_log_written(franka_sim, tmp_path, loop):
     out = tmp_path / "interrupted"
-    proc = subprocess.Popen(EXE + ["franka", str(SCENARIO), "--duration", "30", "--out", str(out)], stdout=subprocess.PIPE,
+    proc = subprocess.Popen(EXE + ["franka", str(SCENARIO), "--duration", "30", "--loop", loop, "--out", str(out)], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     deadline = time.monotonic() + 120
     for line in proc.stdout:  # (the first progress line: the motion runs)
@@ -203,3 +221,28 @@ def test_ctrl_c_ends_a_session_cleanly_with_its_log_written(franka_sim, tmp_path
     log = json.loads((out / "franka_log.json").read_text())
     assert any("Ctrl-C" in e["what"] for e in log["events"]) and 1000 <= log["cycles"] < 30000
     assert len(_signals(out / "signals.csv")) == log["cycles"]
+
+
+def test_the_cpp_loops_libfranka_headers_read_the_wheels_robot_state_as_pylibfranka_does(franka_sim):
+    """The C++ loop is compiled against libfranka 0.21.2's headers (native/third_party) and linked
+    against the wheel's 0.21.3 library: the state it reads (RobotState's fields from the first to
+    the last) equals what pylibfranka's own bindings read of the same robot at rest, one session
+    after the other; a layout that differed would shift every field after the change."""
+    import pylibfranka as fr
+
+    from kdhd_drake.app.franka import franka_loop_module
+
+    robot = fr.Robot("127.0.0.1", fr.RealtimeConfig.kIgnore)
+    theirs = robot.read_once()
+    del robot
+    ours = franka_loop_module().TorqueLoop("127.0.0.1", False).read_once()
+    for name in ("q", "O_T_EE", "tau_J_d"):
+        np.testing.assert_allclose(ours[name], getattr(theirs, name), rtol=0, atol=1e-4, err_msg=name)
+    assert len(ours["O_T_EE"]) == 16 and abs(ours["O_T_EE"][15] - 1.0) < 1e-12  # (a homogeneous transform's last entry)
+    assert ours["m_total"] == pytest.approx(theirs.m_total, abs=1e-9) and ours["m_ee"] == pytest.approx(theirs.m_ee, abs=1e-9)
+    assert ours["robot_mode"] == int(theirs.robot_mode.value) and not ours["reflex"]
+    assert 0.0 <= theirs.time.to_sec() <= ours["time_s"] <= theirs.time.to_sec() + 60.0  # (the last field: the robot's clock)
+    from kdhd_drake.app.franka import _error_names
+
+    for name in ("last_motion_errors", "current_errors"):  # (the flags by name: a reflex of an earlier test is the last motion's)
+        assert json.loads(ours[name]) == _error_names(getattr(theirs, name)), name

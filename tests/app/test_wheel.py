@@ -47,6 +47,14 @@ def test_wheel_carries_the_models_and_the_compiled_laws_and_runs_a_shipped_scena
     assert str(ROOT) not in where[0] and "site-packages" in where[0]
     assert "3puu.sdf" in where[1] and "scara.sdf" in where[1]
     assert where[2].startswith(str(env_dir)), where[2]  # (the wheel's own compiled laws, not this checkout's)
+    # The Franka's C++ loop is in the wheel (built where pylibfranka is), and loads the wheel's
+    # libfranka from wherever pylibfranka is installed (here: not beside it)
+    if sys.version_info < (3, 13):
+        loop = subprocess.run([py, "-c", "from kdhd_drake.app.franka import franka_loop_module as f; m = f(); "
+                               "print(m.__file__, m.LIBFRANKA_HEADERS, m.limit_rate([5.0] * 7, [0.0] * 7)[0])"],
+                              capture_output=True, text=True, cwd=outside)
+        assert loop.returncode == 0 and loop.stdout.split()[0].startswith(str(env_dir)), loop.stdout + loop.stderr
+        assert loop.stdout.split()[1:] == ["0.21.2", "0.9999990000000001"], loop.stdout
     exe = env_dir / "bin" / "kdhd-drake"
     run = subprocess.run([exe, "run", "b.yaml", "--out", "out"], capture_output=True, text=True, cwd=outside)
     assert run.returncode == 0, run.stderr  # (controller.implementation: compiled, the default)

@@ -53,3 +53,32 @@ def test_the_rate_is_the_change_over_the_cycles_between_the_two_commands(cycles)
     assert torque_command_violation(tau, last, LIMITS, cycles=cycles).startswith("controller_torque_discontinuity")
     tau[0] = 1.0 * cycles - 1e-6
     assert torque_command_violation(tau, last, LIMITS, cycles=cycles) is None
+
+
+def _libfranka():
+    """libfranka's own limitRate, through the C++ loop's module (built against the wheel's libfranka)."""
+    import os
+
+    try:
+        import kdhd_drake_native  # noqa: F401
+        from kdhd_drake_native import _franka
+    except ImportError as err:
+        if os.environ.get("CI"):
+            pytest.fail(f"the Franka's C++ loop is not built ({err}): CI builds it (Python 3.12, pylibfranka's wheel)")
+        pytest.skip(f"the Franka's C++ loop is not built here ({err})")
+    return _franka
+
+
+def test_limit_rate_is_libfrankas_own_to_the_bit():
+    """core.fci.limit_rate against libfranka's compiled franka::limitRate (kMaxTorqueRate): the
+    same doubles for changes inside, at and beyond the limit, either sign, large and tiny."""
+    franka = _libfranka()
+    rng = np.random.default_rng(7)
+    cases = [(np.full(7, 5.0), np.zeros(7)), (np.full(7, 0.999999), np.zeros(7)), (np.full(7, -0.9999995), np.zeros(7)),
+             (np.array([1e-300, -1e-300, 87.0, -87.0, 12.0, 0.0, 3.3]), np.array([0.0, 0.0, 86.5, -86.0, 11.0001, 1e-12, 3.3]))]
+    cases += [(rng.normal(0, s, 7), rng.normal(0, 20, 7)) for s in (1e-4, 1e-3, 1.0, 30.0) for _ in range(250)]
+    for tau, last in cases:
+        theirs = np.array(franka.limit_rate(np.ascontiguousarray(tau), np.ascontiguousarray(last)))
+        assert np.array_equal(limit_rate(tau, last), theirs), (tau, last)
+    with pytest.raises(ValueError, match="not finite"):
+        limit_rate(np.array([np.nan] + [0.0] * 6), np.zeros(7))  # (libfranka throws std::invalid_argument)
