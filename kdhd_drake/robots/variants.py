@@ -9,12 +9,13 @@ from typing import Union
 
 from ..core.errors import ConfigError
 from .base import ROBOT_KEY, Robot
+from .closed_chain import ClosedChain, ClosedChainRobot
 from .puu3 import Puu3, Puu3Robot
 from .serial import Serial, SerialRobot
 from .stewart import Stewart, StewartRobot
 
-ROBOT_CLASSES: tuple[type[Robot], ...] = (Puu3Robot, SerialRobot, StewartRobot)
-RobotVariant = Union[Puu3, Serial, Stewart]  # the scenario's robot: the first is the default (no tag needed)
+ROBOT_CLASSES: tuple[type[Robot], ...] = (Puu3Robot, SerialRobot, StewartRobot, ClosedChainRobot)
+RobotVariant = Union[Puu3, Serial, Stewart, ClosedChain]  # the scenario's robot: the first is the default (no tag needed)
 
 
 def robot_class(config) -> type[Robot]:

@@ -105,6 +105,8 @@ def _principal_gains(controller, task, dc_gain) -> ImpedanceGains:
     full_pose = not isinstance(task, int) and task.full_pose
     with scenario_section("controller"):
         R_WP = principal_frame_P(c)
+        if num_e < 3:  # (a translation of fewer coordinates, a planar robot's: the principal frame's block in them)
+            R_WP = R_WP[:num_e, :num_e]
         num_p = 3 if full_pose else num_e
         if len(c.k_P) != num_p:
             names = getattr(task, "error_components", None)

@@ -1,0 +1,430 @@
+"""Any closed-chain (parallel) robot from a tree model and its loop closures (``robot: !ClosedChain``).
+
+URDF cannot write a loop; Drake can: the model file is a tree (SDFormat or URDF), and the scenario
+declares where it closes, as SAP constraints of the simulated plant (``!Ball``: two points made one,
+a spherical joint; ``!Distance``: two points at a fixed distance, a massless rod with ball joints
+at both ends). The actuated joints are the model's actuated joints (a joint with a non-zero effort
+limit); the others are passive.
+
+The kinematics are numeric and general, on the constraint manifold. With q the tree's positions
+(actuated q_a, passive q_p), v its velocities, the closures c(q) = 0 and their velocity Jacobian
+C = [C_a C_p] (C v = 0):
+
+* the forward kinematics solve c(q_a, q_p) = 0 for q_p by Newton's method from the last solution
+  (a least-squares step, dv_p = -C_p^+ c, so that a closure redundant in a plane is no trouble);
+* the manifold's velocities per actuated velocity: v = S q_dot_a, S = [I; -C_p^+ C_a];
+* the task Jacobian t = J_E S q_dot_a (J_E the end-effector point's, W frame), and J_p = (J_E S)^-1,
+  q_dot_a = J_p t (eq. 7's J_p of a parallel robot);
+* gravity through the chain by virtual work: tau_g = -S^T g(q) (g(q) the tree's generalized
+  gravity forces), the actuator efforts that hold it still;
+* the task-space inertia Lambda = J_p^T (S^T M(q) S) J_p;
+* the inverse kinematics solve [c(q); p_E(q) - x] = 0 for every position from the model's zero
+  configuration (which the model file writes assembled) or the last solution.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import DiagramBuilder
+
+from ..core.control import RobotKinematics
+from ..core.errors import ConfigError, WorkspaceError
+from ..core.fields import documented, with_resolved_types
+from ..core.task_space import TaskSpace
+from ..systems.closure_observer import ClosureObserver
+from ..systems.joint_sensors import add_joint_sensors
+from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, reference_error, robot_key, set_joint_damping
+from .contact_geometry import register_contact_geometry
+from .model_files import model_file
+
+COORDINATES = {"translation": 3, "planar": 2}  # robot.coordinates: the end-effector point's x, y, z, or x, y (a planar robot)
+
+
+@with_resolved_types
+@dataclass
+class Ball:
+    """A closure making two points one (a spherical joint): ``p_A`` on ``body_A`` at ``p_B`` on ``body_B``."""
+
+    body_A: str = documented("", doc="The first body's name in the model.")
+    p_A: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_A, in body_A's frame.")
+    body_B: str = documented("", doc="The second body's name in the model.")
+    p_B: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_B, in body_B's frame.")
+
+
+@with_resolved_types
+@dataclass
+class Distance:
+    """A closure holding two points at ``length`` (a massless rod with ball joints at both ends)."""
+
+    body_A: str = documented("", doc="The first body's name in the model.")
+    p_A: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_A, in body_A's frame.")
+    body_B: str = documented("", doc="The second body's name in the model.")
+    p_B: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_B, in body_B's frame.")
+    length: float = documented(0.0, unit="m", doc="The rod's length, > 0.")
+
+
+ClosureVariant = Union[Ball, Distance]
+
+
+@with_resolved_types
+@dataclass
+class ClosedChain:
+    """A parallel robot from a tree model and its loop closures (``robot: !ClosedChain {...}``)."""
+
+    model: str = documented("delta.sdf", doc=(
+        "The tree's model file (SDFormat or URDF), as a path or a file name in the package's models/ folder (shipped: delta.sdf, "
+        "five_bar.sdf). Its zero configuration should be assembled (the closures hold): the kinematics start from it."))
+    closures: list[ClosureVariant] = documented(factory=list, doc=(
+        "Where the tree closes: a list of `!Ball {body_A, p_A, body_B, p_B}` and `!Distance {body_A, p_A, body_B, p_B, length}`."))
+    end_effector_frame: str = documented("tool", doc="The frame whose origin is the controlled point.")
+    coordinates: str = documented("translation", doc=(
+        "The task space: `translation` (the point's x, y, z in W) or `planar` (its x, y: a robot moving in the x-y plane)."))
+    keeps_orientation: bool = documented(True, doc=(
+        "The end effector's body keeps its orientation (a Delta's platform): its rotation from the start is checked "
+        "(health.max_rotation_rad) and logged; false (a five-bar's tip): not checked."))
+
+
+def _closure_points(plant, instance, closures):
+    """Each closure as (kind, body_A, p_A, body_B, p_B, length), its bodies found, checked."""
+    out = []
+    for i, c in enumerate(closures):
+        key = robot_key(f"closures[{i}]")
+        bodies = []
+        for name in (c.body_A, c.body_B):
+            if not plant.HasBodyNamed(name, instance):
+                raise ConfigError(key, name, "a body of the model: one of " + ", ".join(
+                    plant.get_body(b).name() for b in plant.GetBodyIndices(instance)))
+            bodies.append(plant.GetBodyByName(name, instance))
+        for name, p in (("p_A", c.p_A), ("p_B", c.p_B)):
+            if len(p) != 3:
+                raise ConfigError(f"{key}.{name}", p, "a point [x, y, z] in the body's frame [m]")
+        length = float(c.length) if isinstance(c, Distance) else 0.0
+        if isinstance(c, Distance) and not length > 0:
+            raise ConfigError(f"{key}.length", c.length, "a rod's length > 0 [m]")
+        out.append(("distance" if isinstance(c, Distance) else "ball", bodies[0], np.asarray(c.p_A, dtype=float),
+                    bodies[1], np.asarray(c.p_B, dtype=float), length))
+    return out
+
+
+class ClosedChainKinematics(RobotKinematics):
+    """The controller's kinematics of a closed chain (see the module's docstring), on a tree plant
+    of its own (``plant``: finalized, no constraints): J_p, tau_g and Lambda on the manifold."""
+
+    kind = "parallel"
+
+    def __init__(self, plant, instance, closures, actuated, frame, task: TaskSpace, tol: float = 1e-12, max_iter: int = 50):
+        self.plant, self.instance, self.closures, self.frame, self.task = plant, instance, closures, frame, task
+        self.actuated = actuated
+        self.num_q = len(actuated)
+        self.ctx = plant.CreateDefaultContext()
+        self.q_a_index = np.array([j.position_start() for j in actuated])
+        self.v_a_index = np.array([j.velocity_start() for j in actuated])
+        nv = plant.num_velocities()
+        self.v_p_index = np.array([i for i in range(nv) if i not in set(self.v_a_index)], dtype=int)
+        self.quaternions = [j.position_start() for j in (plant.get_joint(i) for i in plant.GetJointIndices())
+                            if j.type_name() == "quaternion_floating"]
+        self.zero = plant.GetPositions(self.ctx).copy()  # (the model's zero configuration: assembled)
+        self.tol, self.max_iter = tol, max_iter
+        self._q_last = self.zero.copy()
+        self._at = None  # the actuated q whose solution the context holds
+
+    # -- the closure and its Jacobian at the context's positions
+    def closure(self) -> tuple[np.ndarray, np.ndarray]:
+        """(c, C): the closures' residuals [m] and their velocity Jacobian (rows x nv)."""
+        plant, ctx, W = self.plant, self.ctx, self.plant.world_frame()
+        c, C = [], []
+        for kind, A, p_A, B, p_B, length in self.closures:
+            P = plant.CalcPointsPositions(ctx, A.body_frame(), p_A, W).ravel()
+            Q = plant.CalcPointsPositions(ctx, B.body_frame(), p_B, W).ravel()
+            J = (plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, A.body_frame(), p_A, W, W)
+                 - plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, B.body_frame(), p_B, W, W))
+            d = P - Q
+            if kind == "ball":
+                c.extend(d)
+                C.extend(J)
+            else:
+                r = float(np.linalg.norm(d))
+                c.append(r - length)
+                C.append(d @ J / r)
+        return np.asarray(c), np.asarray(C)
+
+    def closure_error(self) -> float:
+        """The largest closure residual at the context's positions [m]."""
+        return float(np.max(np.abs(self.closure()[0]))) if self.closures else 0.0
+
+    def _step_positions(self, q, dv) -> np.ndarray:
+        """q moved by the velocity step dv (MapVelocityToQDot: a free body's quaternion too, then normalized)."""
+        self.plant.SetPositions(self.ctx, q)
+        q = q + self.plant.MapVelocityToQDot(self.ctx, dv)
+        for s in self.quaternions:
+            q[s:s + 4] /= np.linalg.norm(q[s:s + 4])
+        return q
+
+    def _solve(self, q, residual) -> np.ndarray:
+        """Newton's method on residual(ctx) -> (r, R) (R: d r / d v) from q, a least-squares step;
+        the context left at the solution. A WorkspaceError where it does not converge."""
+        for _ in range(self.max_iter):
+            self.plant.SetPositions(self.ctx, q)
+            r, R = residual()
+            if np.max(np.abs(r)) < self.tol:
+                return q
+            dv = -np.linalg.lstsq(R, r, rcond=1e-10)[0]
+            q = self._step_positions(q, dv)
+        self.plant.SetPositions(self.ctx, q)
+        r, _ = residual()
+        if np.max(np.abs(r)) < 1e3 * self.tol:
+            return q
+        raise WorkspaceError(f"the closure does not close (residual {np.max(np.abs(r)):.3g} m after {self.max_iter} Newton steps)")
+
+    def positions(self, q_a) -> np.ndarray:
+        """The tree's positions on the manifold at the actuated positions q_a (Newton from the last solution)."""
+        q_a = np.asarray(q_a, dtype=float)
+        if self._at is not None and np.array_equal(q_a, self._at):
+            return self._q_last
+        q = self._q_last.copy()
+        q[self.q_a_index] = q_a
+        va = self.v_a_index
+
+        def residual():
+            c, C = self.closure()
+            C = C.copy()
+            C[:, va] = 0.0  # (the actuated positions held)
+            return c, C
+
+        self._q_last = self._solve(q, residual)
+        self._at = q_a.copy()
+        return self._q_last
+
+    def _ensure(self, q_a) -> None:
+        q = self.positions(q_a)
+        self.plant.SetPositions(self.ctx, q)
+
+    def point(self) -> np.ndarray:
+        """The end-effector point at the context's positions, W frame (3)."""
+        return self.plant.CalcPointsPositions(self.ctx, self.frame, np.zeros(3), self.plant.world_frame()).ravel()
+
+    def forward(self, q):
+        self._ensure(q)
+        return self.point()[:self.num_x]
+
+    def manifold_velocities(self) -> np.ndarray:
+        """S (nv x n_a): the tree's velocities per actuated velocity, at the context's positions."""
+        _, C = self.closure()
+        S = np.zeros((self.plant.num_velocities(), self.num_q))
+        S[self.v_a_index, np.arange(self.num_q)] = 1.0
+        if len(C):
+            S[self.v_p_index] = -np.linalg.lstsq(C[:, self.v_p_index], C[:, self.v_a_index], rcond=1e-10)[0]
+        return S
+
+    def point_jacobian(self) -> np.ndarray:
+        """J_E (num_e x nv): the end-effector point's translational velocity Jacobian, W frame, the task's rows."""
+        W = self.plant.world_frame()
+        J = self.plant.CalcJacobianTranslationalVelocity(self.ctx, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W)
+        return J[:self.num_e]
+
+    def task_jacobian(self, q) -> np.ndarray:
+        """J_E S (num_e x n_a): t = (J_E S) q_dot_a."""
+        self._ensure(q)
+        return self.point_jacobian() @ self.manifold_velocities()
+
+    def jacobian(self, q, x):
+        return np.linalg.inv(self.task_jacobian(q))  # J_p (eq. 7), q_dot_a = J_p t
+
+    def gravity_effort(self, q, x):
+        self._ensure(q)
+        return -self.manifold_velocities().T @ self.plant.CalcGravityGeneralizedForces(self.ctx)  # virtual work through the chain
+
+    def task_inertia(self, q) -> np.ndarray:
+        """Lambda = J_p^T (S^T M S) J_p [kg]: the robot's inertia at the end-effector point, in the task coordinates."""
+        self._ensure(q)
+        S = self.manifold_velocities()
+        J_p = np.linalg.inv(self.point_jacobian() @ S)
+        return J_p.T @ (S.T @ self.plant.CalcMassMatrix(self.ctx) @ S) @ J_p
+
+    def inverse(self, x, q_guess=None) -> np.ndarray:
+        """The tree's positions with the end-effector point at ``x`` (the task's coordinates, W
+        frame), from ``q_guess`` (all positions; default the model's zero configuration)."""
+        x = np.asarray(x, dtype=float)
+        q = self.zero.copy() if q_guess is None else np.asarray(q_guess, dtype=float).copy()
+
+        def residual():
+            c, C = self.closure()
+            e = self.point()[:self.num_x] - x
+            return np.concatenate([c, e]), np.vstack([C.reshape(-1, self.plant.num_velocities()), self.point_jacobian()])
+
+        return self._solve(q, residual).copy()
+
+
+@dataclass(eq=False)
+class ClosedChainHandles(RobotHandles):
+    end_effector: object = None
+    constraint_ids: list = None
+
+
+class ClosedChainRobot(Robot):
+    """A parallel robot from its model and closures (see the module's docstring)."""
+
+    config_type = ClosedChain
+    max_condition = 1e3  # a reference pose whose J_E S is worse conditioned is refused (near a singularity)
+
+    def __init__(self, config: Optional[ClosedChain] = None, gravity: bool = False, plant_config=None):
+        self.config = config = config or ClosedChain()
+        if config.coordinates not in COORDINATES:
+            raise ConfigError(robot_key("coordinates"), config.coordinates, "one of " + ", ".join(COORDINATES))
+        if not config.closures:
+            raise ConfigError(robot_key("closures"), [], "at least one closure (!Ball or !Distance): a tree is a !Serial robot")
+        self.gravity = bool(gravity)
+        self.model_path = model_file(config.model, robot_key("model"))
+        plant = MultibodyPlant(0.0)
+        from pydrake.multibody.parsing import Parser
+
+        (instance,) = Parser(plant).AddModels(str(self.model_path))
+        plant.mutable_gravity_field().set_gravity_vector(GRAVITY_W if self.gravity else np.zeros(3))
+        plant.Finalize()
+        if not plant.HasFrameNamed(config.end_effector_frame, instance):
+            raise ConfigError(robot_key("end_effector_frame"), config.end_effector_frame, f"a frame of {config.model}")
+        actuated = [plant.get_joint_actuator(i).joint() for i in plant.GetJointActuatorIndices()]
+        n = COORDINATES[config.coordinates]
+        if len(actuated) != n:
+            raise ConfigError(robot_key("model"), config.model, (
+                f"as many actuated joints as task coordinates ({n} for {config.coordinates}): it has {len(actuated)} "
+                f"({', '.join(j.name() for j in actuated)}); a joint is actuated where its effort limit is not 0"))
+        self.closures = _closure_points(plant, instance, config.closures)
+        self.kinematics = ClosedChainKinematics(plant, instance, self.closures, actuated, plant.GetFrameByName(config.end_effector_frame,
+                                                                                                            instance),
+                                                TaskSpace("translation", size=n))
+        kin = self.kinematics
+        kin.plant.SetPositions(kin.ctx, kin.zero)
+        if kin.closure_error() > 1e-6:
+            raise ConfigError(robot_key("model"), config.model, (
+                f"a model whose zero configuration is assembled: its closures are {kin.closure_error():.3g} m open there"))
+        self.joint_units = [("m", "N") if "prismatic" in j.type_name() else ("rad", "N m") for j in actuated]  # (position, effort)
+        self._R0 = None
+
+    @classmethod
+    def from_config(cls, config, gravity, plant_config, orientation_error):
+        return cls(config, gravity, plant_config)
+
+    def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
+        plant, scene_graph, instance = add_model_plant(builder, plant_config, self.model_path, self.gravity, prefix)
+        closures = _closure_points(plant, instance, self.config.closures)
+        ids = []
+        for kind, A, p_A, B, p_B, length in closures:
+            ids.append(plant.AddBallConstraint(A, p_A, B, p_B) if kind == "ball" else plant.AddDistanceConstraint(A, p_A, B, p_B, length))
+        set_joint_damping(plant, [plant.GetJointByName(j.name(), instance) for j in self.kinematics.actuated], friction)
+        frame = plant.GetFrameByName(self.config.end_effector_frame, instance)
+        geometry = register_contact_geometry(plant, frame.body(), frame.GetFixedPoseInBodyFrame(), *contact) if contact else None
+        plant.Finalize()
+        return ClosedChainHandles(plant=plant, scene_graph=scene_graph, model_instance=instance, contact_geometry=geometry,
+                                  end_effector=plant.GetFrameByName(self.config.end_effector_frame, instance), constraint_ids=ids)
+
+    def add_sensors(self, builder, handles, prefix=""):
+        joints = [handles.plant.GetJointByName(j.name(), handles.model_instance) for j in self.kinematics.actuated]
+        sensors = add_joint_sensors(builder, prefix + "sensors", handles.plant, joints, handles.plant.get_state_output_port(handles.model_instance))
+        return sensors.GetOutputPort("q_measured"), sensors.GetOutputPort("q_dot_measured")
+
+    def start_positions(self, x_start) -> np.ndarray:
+        """The tree's positions with the end effector at ``x_start`` (inverse kinematics from the zero configuration)."""
+        return self.kinematics.inverse(x_start)
+
+    def set_start(self, handles, plant_context, x_start):
+        handles.plant.SetPositions(plant_context, handles.model_instance, self.start_positions(x_start))
+        handles.plant.SetVelocities(plant_context, handles.model_instance, np.zeros(handles.plant.num_velocities(handles.model_instance)))
+
+    def wrench_point(self, handles, body="", point_B=(0.0, 0.0, 0.0)):
+        if body:
+            if not handles.plant.HasBodyNamed(body, handles.model_instance):
+                raise ConfigError("wrench.body", body, f"a body of {self.config.model}")
+            return handles.plant.GetBodyByName(body, handles.model_instance), np.asarray(point_B, dtype=float)
+        return handles.end_effector.body(), handles.end_effector.GetFixedPoseInBodyFrame().translation()
+
+    def measure(self, plant_context, plant=None):
+        """(x_W of the end-effector point (3), the largest closure residual [m], the end effector's
+        rotation from the model's zero configuration [rad], 0 where it need not keep its orientation)
+        at the state of ``plant_context`` (a plant of this model; the kinematics' own by default)."""
+        kin = self.kinematics
+        plant = plant or kin.plant
+        q = plant.GetPositions(plant_context)
+        kin.plant.SetPositions(kin.ctx, q)
+        kin._at = None  # (the context now holds these positions, not the last solution)
+        x = kin.point()
+        angle = 0.0
+        if self.config.keeps_orientation:
+            if self._R0 is None:
+                ctx0 = kin.plant.CreateDefaultContext()
+                self._R0 = kin.frame.CalcPoseInWorld(ctx0).rotation().matrix()
+            R = kin.frame.CalcPoseInWorld(kin.ctx).rotation().matrix() @ self._R0.T
+            skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+            angle = math.atan2(math.sqrt(skew @ skew), (np.trace(R) - 1.0) / 2.0)
+        return x, kin.closure_error(), angle
+
+    def add_health_observer(self, builder, handles, health, prefix="", controller_checks=False):
+        obs = builder.AddNamedSystem(prefix + "observer", ClosureObserver(
+            handles.plant, functools.partial(self.measure, plant=handles.plant), health.check_period, health.max_closure_m,
+            health.max_rotation_rad if self.config.keeps_orientation else math.inf))
+        builder.Connect(handles.plant.get_state_output_port(), obs.get_input_port(0))
+        return obs
+
+    def check_reference(self, trajectory, times):
+        """The inverse kinematics converge, and J_E S is well conditioned, at every 10th sample and
+        at the reference's breakpoints (continued from the previous solution)."""
+        kin = self.kinematics
+        end = trajectory.end_time()
+        times = np.union1d(times[::10], [b for b in trajectory.get_segment_times() if b <= times[-1] + 1e-12])
+        q = None
+        for t in times:
+            x = trajectory.value(min(t, end)).ravel()
+            try:
+                q = kin.inverse(x, q)
+            except WorkspaceError as err:
+                raise reference_error(t, err) from err
+            kin.plant.SetPositions(kin.ctx, q)
+            cond = np.linalg.cond(kin.point_jacobian() @ kin.manifold_velocities())
+            if not cond < self.max_condition:
+                raise reference_error(t, WorkspaceError(f"x = {np.round(x, 4).tolist()} is near a singularity "
+                                                        f"(the condition number of J_E S is {cond:.3g} > {self.max_condition:g})"))
+        kin._at = None
+
+    def signal_spec(self):
+        task = self.kinematics.task
+        joints = [(str(i + 1), u[0]) for i, u in enumerate(self.joint_units)]
+        efforts = [(str(i + 1), u[1]) for i, u in enumerate(self.joint_units)]
+        return {"xd": list(task.pose_components), "x": list(task.pose_components), "xp": [("x", "m"), ("y", "m"), ("z", "m")],
+                "q": joints, "tau": efforts, "e": task.units("m", "rad"), "edot": task.units("m/s", "rad/s"),
+                "efrac": task.units("m/s^alpha", "rad/s^alpha"), "F": task.units("N", "N m"),
+                "closure": [("", "m")], "rotation": [("", "rad")]}
+
+    def validation_signals(self, plant_states):
+        kin = self.kinematics
+        ctx = kin.plant.CreateDefaultContext()
+        out = np.empty((len(plant_states), 5))
+        for k, state in enumerate(plant_states):
+            kin.plant.SetPositionsAndVelocities(ctx, state)
+            x, closure, angle = self.measure(ctx)
+            out[k, :3], out[k, 3], out[k, 4] = x, closure, angle
+        kin._at = None
+        return {"xp": out[:, :3], "closure": out[:, 3], "rotation": out[:, 4]}
+
+    def inertia_at(self, x_start, handles=None, plant_config=None):
+        """Lambda at ``x_start`` (:meth:`ClosedChainKinematics.task_inertia`)."""
+        kin = self.kinematics
+        q = self.start_positions(x_start)
+        return kin.task_inertia(q[kin.q_a_index])
+
+    def run_metrics(self, signals):
+        return {"max_closure_error_m": float(np.max(signals["closure"])),
+                "max_platform_rotation_rad": float(np.max(signals["rotation"]))}
+
+
+def tree_plant(robot: ClosedChainRobot):
+    """A diagram's plant of ``robot`` (the closures as SAP constraints), for the tests' own uses."""
+    from pydrake.multibody.plant import MultibodyPlantConfig
+
+    return robot.add_plant(DiagramBuilder(), MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap"))

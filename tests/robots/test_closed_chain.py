@@ -1,0 +1,209 @@
+"""robot: !ClosedChain (a tree model and its loop closures, numeric kinematics on the constraint
+manifold) against independent values: the Delta's forward kinematics against the three-sphere
+intersection and its inverse against each arm's closed form, the five-bar's against two circles;
+the Delta's task-space inertia against the kinetic energy of a motion made by the inverse
+kinematics alone, its gravity efforts against the potential energy's finite differences (virtual
+work, by another route than the manifold's velocities), and the closures held in runs."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from kdhd_drake.robots.closed_chain import ClosedChainRobot
+from kdhd_drake.scenario.files import load_scenario, with_changes
+
+# The Delta of models/delta.sdf (its comment): base radius, platform radius, upper arm, forearm
+R, r, LA, LB = 0.20, 0.05, 0.30, 0.70
+# The five-bar of models/five_bar.sdf: base joints at (-d/2, 0) and (d/2, 0), proximal l1, distal l2
+D5, L1, L2 = 0.20, 0.20, 0.30
+PHI = np.radians([0.0, 120.0, 240.0])
+U = np.stack([np.cos(PHI), np.sin(PHI), np.zeros(3)], axis=1)
+T = np.stack([-np.sin(PHI), np.cos(PHI), np.zeros(3)], axis=1)
+E_Z = np.array([0.0, 0.0, 1.0])
+
+
+@pytest.fixture(scope="module")
+def delta():
+    return ClosedChainRobot(load_scenario(ROOT / "scenarios" / "delta_case_a.yaml").robot)
+
+
+@pytest.fixture(scope="module")
+def five_bar():
+    return ClosedChainRobot(load_scenario(ROOT / "scenarios" / "five_bar_case_a.yaml").robot)
+
+
+def delta_forward(theta):
+    """The platform's centre: the lower intersection of the three spheres of radius LB about the
+    elbows moved inward by r (trilateration)."""
+    c = np.array([R * U[i] + LA * (math.cos(theta[i]) * U[i] - math.sin(theta[i]) * E_Z) - r * U[i] for i in range(3)])
+    ex = (c[1] - c[0]) / np.linalg.norm(c[1] - c[0])
+    i_ = ex @ (c[2] - c[0])
+    ey = c[2] - c[0] - i_ * ex
+    ey /= np.linalg.norm(ey)
+    ez = np.cross(ex, ey)
+    d, j = np.linalg.norm(c[1] - c[0]), ey @ (c[2] - c[0])
+    x = d / 2  # (equal radii)
+    y = (i_ ** 2 + j ** 2) / (2 * j) - i_ * x / j
+    z = math.sqrt(LB ** 2 - x ** 2 - y ** 2)
+    p1, p2 = c[0] + x * ex + y * ey + z * ez, c[0] + x * ex + y * ey - z * ez
+    return p1 if p1[2] < p2[2] else p2
+
+
+def delta_inverse(p):
+    """Each shoulder's angle (0 horizontal, positive down) from the platform's centre: in arm i's
+    plane, a cos(theta) - c sin(theta) = K, the elbow out."""
+    out = []
+    for i in range(3):
+        d = p + r * U[i] - R * U[i]
+        a, b, c = d @ U[i], d @ T[i], d @ E_Z
+        K = (a * a + b * b + c * c + LA * LA - LB * LB) / (2 * LA)
+        phi = math.atan2(c, a)
+        out.append(-phi - math.acos(K / math.hypot(a, c)))  # (the other root folds the arm in)
+    return np.array(out)
+
+
+def five_bar_forward(theta):
+    """The tip: the upper intersection of the circles of radius l2 about the two elbows."""
+    e1 = np.array([-D5 / 2 + L1 * math.cos(theta[0]), L1 * math.sin(theta[0])])
+    e2 = np.array([D5 / 2 + L1 * math.cos(theta[1]), L1 * math.sin(theta[1])])
+    mid, half = (e1 + e2) / 2, np.linalg.norm(e2 - e1) / 2
+    n = np.array([-(e2 - e1)[1], (e2 - e1)[0]]) / (2 * half)
+    p = mid + math.sqrt(L2 ** 2 - half ** 2) * n
+    return p if p[1] > mid[1] else mid - math.sqrt(L2 ** 2 - half ** 2) * n
+
+
+def five_bar_inverse(p):
+    """Each base joint's angle from the tip, the elbows out (joint 1 left, joint 2 right)."""
+    out = []
+    for k, (ax, sign) in enumerate(((-D5 / 2, 1.0), (D5 / 2, -1.0))):
+        d = p - np.array([ax, 0.0])
+        rho = np.linalg.norm(d)
+        beta = math.acos((L1 ** 2 + rho ** 2 - L2 ** 2) / (2 * L1 * rho))
+        out.append(math.atan2(d[1], d[0]) + sign * beta)
+    return np.array(out)
+
+
+DELTA_POSES = [np.array(p) for p in ([0.0, 0.0, -0.65], [0.1, 0.1, -0.55], [-0.15, 0.05, -0.7], [0.05, -0.2, -0.6],
+                                     [0.0, 0.0, -0.8], [0.2, 0.0, -0.62])]
+FIVE_BAR_POSES = [np.array(p) for p in ([0.0, 0.36], [0.05, 0.41], [-0.1, 0.3], [0.12, 0.35], [0.0, 0.45])]
+
+
+def test_the_deltas_inverse_and_forward_kinematics_are_its_closed_forms(delta):
+    kin = delta.kinematics
+    for p in DELTA_POSES:
+        q = delta.start_positions(p)
+        theta = q[kin.q_a_index]
+        np.testing.assert_allclose(theta, delta_inverse(p), rtol=0, atol=1e-9)
+        # the forward kinematics from a configuration away (Newton from the last solution)
+        np.testing.assert_allclose(kin.forward(theta), p, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.forward(theta + [0.01, -0.02, 0.015]), delta_forward(theta + [0.01, -0.02, 0.015]), atol=1e-9)
+
+
+FIVE_BAR_ZERO = np.radians([120.0, 60.0])  # (the base joints' angles from x_W at their zero, the model's assembled pose)
+
+
+def test_the_five_bars_inverse_and_forward_kinematics_are_two_circles(five_bar):
+    kin = five_bar.kinematics
+    for p in FIVE_BAR_POSES:
+        theta = five_bar.start_positions(p)[kin.q_a_index]
+        np.testing.assert_allclose(theta + FIVE_BAR_ZERO, five_bar_inverse(p), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.forward(theta), p, rtol=0, atol=1e-9)
+        step = np.array([0.02, -0.01])
+        np.testing.assert_allclose(kin.forward(theta + step), five_bar_forward(theta + step + FIVE_BAR_ZERO), atol=1e-9)
+
+
+def test_the_jacobian_is_the_forward_kinematics_derivative(delta, five_bar):
+    """J_p^-1 = dx/dq_a (central differences of the closed-form forward kinematics)."""
+    h = 1e-6
+    for robot, forward, p in ((delta, delta_forward, DELTA_POSES[1]),
+                              (five_bar, lambda th: five_bar_forward(th + FIVE_BAR_ZERO), FIVE_BAR_POSES[1])):
+        kin = robot.kinematics
+        theta = robot.start_positions(p)[kin.q_a_index]
+        fd = np.column_stack([(forward(theta + h * e) - forward(theta - h * e)) / (2 * h) for e in np.eye(len(theta))])
+        np.testing.assert_allclose(np.linalg.inv(kin.jacobian(theta, p)), fd, rtol=0, atol=1e-7)
+
+
+def _manifold_velocity(robot, p, t, h=1e-6):
+    """The tree's velocities moving the end effector at ``t`` through ``p``: central differences
+    of the inverse kinematics' positions, mapped to velocities (the free body's quaternion too)."""
+    kin = robot.kinematics
+    q0, qp, qm = (robot.start_positions(p + s * h * t) for s in (0.0, 1.0, -1.0))
+    kin.plant.SetPositions(kin.ctx, q0)
+    return q0, kin.plant.MapQDotToVelocity(kin.ctx, (qp - qm) / (2 * h))
+
+
+def test_the_deltas_task_inertia_is_its_kinetic_energy(delta):
+    """1/2 t' Lambda t = 1/2 v' M(q) v for every t, v the tree's velocities of the motion the
+    inverse kinematics make (not the manifold's S): Lambda at three poses, 3 x 3, to 1e-6."""
+    kin = delta.kinematics
+    for p in DELTA_POSES[:3]:
+        q0 = delta.start_positions(p)
+        Lam = kin.task_inertia(q0[kin.q_a_index])
+        E = np.zeros((3, 3))
+        for i, ti in enumerate(np.eye(3)):
+            for j, tj in enumerate(np.eye(3)):
+                _, v = _manifold_velocity(delta, p, ti + tj)
+                kin.plant.SetPositions(kin.ctx, q0)
+                E[i, j] = v @ kin.plant.CalcMassMatrix(kin.ctx) @ v  # (t_i + t_j)' Lambda (t_i + t_j)
+        diag = np.diag(E) / 4  # (t_i + t_i = 2 t_i)
+        Lam_fd = (E - diag[:, None] - diag[None, :]) / 2
+        np.fill_diagonal(Lam_fd, diag)
+        np.testing.assert_allclose(Lam, Lam_fd, rtol=0, atol=1e-6)
+        assert np.all(np.linalg.eigvalsh(Lam) > 0.5)  # (the platform's 0.8 kg and more)
+
+
+def test_the_deltas_gravity_efforts_are_its_potential_energys_gradient():
+    """tau_g = dU/dtheta, the efforts that hold it still: U = g (m_platform z_platform + sum of
+    m_arm z_arm), the platform's height from the closed-form forward kinematics and each arm's
+    centre of mass from its angle (the masses of models/delta.sdf: an arm of 0.5 kg and half its
+    two rods', 0.1 kg, at the elbow; the platform 0.5 kg and half of every rod), central differences."""
+    robot = ClosedChainRobot(load_scenario(ROOT / "scenarios" / "delta_case_a.yaml").robot, gravity=True)
+    kin = robot.kinematics
+
+    # U = sum over bodies of m g z_com: the platform's centre from the closed form, the arms' from theta
+    m_up, com_x = 0.6, (0.5 * LA / 2 + 0.1 * LA) / 0.6
+    m_p = 0.8
+
+    def potential(theta):
+        return 9.81 * (m_p * delta_forward(theta)[2] + sum(m_up * (-com_x * math.sin(th)) for th in theta))
+
+    h = 1e-6
+    for p in DELTA_POSES[:4]:
+        theta = robot.start_positions(p)[kin.q_a_index]
+        grad = np.array([(potential(theta + h * e) - potential(theta - h * e)) / (2 * h) for e in np.eye(3)])
+        np.testing.assert_allclose(kin.gravity_effort(theta, p), grad, rtol=0, atol=1e-6)
+        assert np.max(np.abs(grad)) > 1.0  # (N m: gravity matters here)
+
+
+def _run(scenario, tmp_path, **changes):
+    path = tmp_path / "s.yaml"
+    from kdhd_drake.scenario.files import dump_scenario
+
+    path.write_text(dump_scenario(with_changes(load_scenario(ROOT / "scenarios" / scenario), changes)))
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "kdhd_drake.app.cli", "run", str(path), "--out", str(out)], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads((out / "metrics.json").read_text())
+
+
+@pytest.mark.parametrize("scenario", ["delta_case_a.yaml", "five_bar_case_a.yaml"])
+def test_case_a_runs_with_the_loops_closed_and_settles_where_the_reference_is(scenario, tmp_path):
+    m = _run(scenario, tmp_path)
+    assert m["max_closure_error_m"] < 1e-6
+    if scenario.startswith("delta"):
+        assert m["max_platform_rotation_rad"] < 1e-5  # (the parallelograms keep it)
+    np.testing.assert_allclose(m["final_displacement_mm"], m["static_displacement_expected_mm"], rtol=0, atol=1e-6)
+
+
+def test_statics_on_the_delta_a_force_displaces_it_by_k_inverse_f(tmp_path):
+    """A constant force on the platform, gravity off: KDHDc's steady state is K^-1 F (case B's
+    rule), from the robot's own plant with its closures."""
+    m = _run("delta_case_a.yaml", tmp_path, **{"controller.law": "KDHDc", "trajectory.kind": "constant", "duration": 3.0,
+                                               "wrench.force_W": [10.0, -5.0, 20.0], "controller.k_P": [2e3, 2e3, 1e3]})
+    np.testing.assert_allclose(m["final_displacement_mm"], [5.0, -2.5, 20.0], rtol=1e-3)
