@@ -131,7 +131,7 @@ def _compare(tmp_path, scenario_file):
     return diff[:, ~efforts].max(), diff[:, efforts].max() / scale, sig
 
 
-@pytest.mark.parametrize("name", ["case_b", "contact_press"])
+@pytest.mark.parametrize("name", ["case_b", "contact_press", "delta_case_a"])  # (the Delta: a !ClosedChain on lcmt_iiwa_*)
 def test_lockstep_over_lcm_equals_the_in_process_run(tmp_path, name):
     scenario_file = SCENARIOS / f"{name}.yaml"
     _lockstep(tmp_path, scenario_file)
@@ -345,7 +345,7 @@ def _stale_vandal(url, kind, stop, sent):
     """Bad commands during a real-time run, each 2 ms after a status (after the controller's
     answer, before the next status), as the drivers see them. iiwa: garbage torques with a NaN (the
     driver takes any utime, newest arrival last: only what is not a torque command is refused), on
-    every status. Panda, on every 20th status: garbage stamped 0.2 s ago (the driver's expiry is
+    every status. Panda, every 0.1 s of the robot's clock (at a status): garbage stamped 0.2 s ago (the driver's expiry is
     0.1 s: refused, and the held command dropped with it until the controller's next), and a copy of
     the controller's own newest command stamped 50 ms in the future (the driver takes it: within
     0.1 s of its clock; the controller's next commands must still be taken)."""
@@ -365,7 +365,7 @@ def _stale_vandal(url, kind, stop, sent):
             seen.update(theirs=c)
 
     lcm.Subscribe(f"{prefix}_COMMAND", on_command)
-    last, statuses = None, 0
+    last, statuses, acted = None, 0, -(10 ** 12)
 
     def send(m, what):
         lcm.Publish(f"{prefix}_COMMAND", m.encode())
@@ -383,8 +383,9 @@ def _stale_vandal(url, kind, stop, sent):
             m.joint_torque = [GARBAGE, float("nan"), GARBAGE]
             send(m, "not finite")
             continue
-        if statuses % 20:
+        if last < acted + 100_000:  # (every 0.1 s of the robot's clock, whatever its rate and whatever this thread misses)
             continue
+        acted = last
         m = PandaMessages().zero_command(7, wall_utime() - 200_000)
         m.joint_torque = [GARBAGE] * 7
         send(m, "expired")
@@ -460,6 +461,8 @@ def test_a_real_time_run_tracks_as_run_does_under_the_drivers_rules_for_bad_comm
     rejected = dict(log["rejected"])
     if any(e["what"].startswith("reflex") for e in faults):  # (20 lost in a row under load: refused while in it)
         rejected.pop("in a reflex (an error recovery is needed)", None)
+        for reflex in log["reflexes"]:  # (and the command that tripped it: under load, a jump after commands held back)
+            rejected.pop(reflex["name"], None)
     # Counted, each that reached the robot: the garbage in the robot's own recording of the bus (UDP
     # may lose a datagram under load; what came is in the recording), less those that came after its
     # last check (the run had ended: neither applied nor counted, and said so). Nothing of the

@@ -241,10 +241,11 @@ def test_record_writes_the_session_and_the_last_seconds_signals_and_recording(tm
 # A held 20 N push along x_W under KDHDc (the static stiffness is K): the tool point settles at
 # K^-1 F, by hand. SCARA: k_P = (3000, 1000, 2000) N/m in P turned 30 deg about z, so x = F (cos^2/k1
 # + sin^2/k2) and y = F cos sin (1/k1 - 1/k2); the Stewart platform 1000 N/m and the Panda 1500 N/m
-# along every axis of W.
+# along every axis of W; the Delta and the five-bar 1000 N/m.
 C30, S30 = math.cos(math.radians(30)), math.sin(math.radians(30))
 HELD_PUSH = {"scara_step.yaml": (20 * (C30 ** 2 / 3e3 + S30 ** 2 / 1e3), 20 * C30 * S30 * (1 / 3e3 - 1 / 1e3)),
-             "stewart_case_a.yaml": (20 / 1e3, 0.0), "arm_pose_step.yaml": (20 / 1500.0, 0.0)}
+             "stewart_case_a.yaml": (20 / 1e3, 0.0), "arm_pose_step.yaml": (20 / 1500.0, 0.0),
+             "delta_case_a.yaml": (20 / 1e3, 0.0), "five_bar_case_a.yaml": (20 / 1e3, 0.0)}  # (the closed chains: 1000 N/m)
 
 
 @pytest.mark.parametrize("name", sorted(HELD_PUSH))
@@ -258,7 +259,8 @@ def test_every_robot_runs_interactively_and_yields_to_a_held_push_by_k_inverse_f
     s.advance(4.0, poll=controls.poll)
     moved = s.signals()["x"][-1, p:p + 2] - start
     np.testing.assert_allclose(moved, HELD_PUSH[name], rtol=2e-3, atol=2e-6)
-    assert any(n.endswith("[deg]") for n in meshcat.GetSliderNames())  # it turns: orientation sliders
+    if s.task.name != "translation":
+        assert any(n.endswith("[deg]") for n in meshcat.GetSliderNames())  # it turns: orientation sliders
 
 
 def test_the_push_sliders_set_the_next_push_size_sign_and_axis(tmp_path):
