@@ -30,6 +30,7 @@ nav:
       - Your own robot: robots.md
       - A 7-DOF arm: arm.md
       - The Stewart platform: stewart.md
+      - Your own parallel robot: parallel.md
   - Capabilities:
       - Contact: contact.md
       - Force: force.md
