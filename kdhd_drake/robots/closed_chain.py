@@ -19,7 +19,8 @@ C = [C_a C_p] (C v = 0):
   gravity forces), the actuator efforts that hold it still;
 * the task-space inertia Lambda = J_p^T (S^T M(q) S) J_p;
 * the inverse kinematics solve [c(q); p_E(q) - x] = 0 for every position from the model's zero
-  configuration (which the model file writes assembled) or the last solution.
+  configuration (assembled: as the model file writes it, or closed by Newton's method on every
+  position from it where the file writes it open) or the last solution.
 """
 
 from __future__ import annotations
@@ -80,7 +81,8 @@ class ClosedChain:
 
     model: str = documented("delta.sdf", doc=(
         "The tree's model file (SDFormat or URDF), as a path or a file name in the package's models/ folder (shipped: delta.sdf, "
-        "five_bar.sdf). Its zero configuration should be assembled (the closures hold): the kinematics start from it."))
+        "five_bar.sdf). The kinematics start from its zero configuration: written assembled (the closures hold), or near enough "
+        "for Newton's method to close them from it."))
     closures: list[ClosureVariant] = documented(factory=list, doc=(
         "Where the tree closes: a list of `!Ball {body_A, p_A, body_B, p_B}` and `!Distance {body_A, p_A, body_B, p_B, length}`."))
     end_effector_frame: str = documented("tool", doc="The frame whose origin is the controlled point.")
@@ -302,9 +304,15 @@ class ClosedChainRobot(Robot):
                                                 TaskSpace("translation", size=n))
         kin = self.kinematics
         kin.plant.SetPositions(kin.ctx, kin.zero)
-        if kin.closure_error() > 1e-6:
-            raise ConfigError(robot_key("model"), config.model, (
-                f"a model whose zero configuration is assembled: its closures are {kin.closure_error():.3g} m open there"))
+        if kin.closure_error() > 1e-9:  # (a model written open, as the 3-PUU's: assembled by Newton on every position from it)
+            opened = kin.closure_error()
+            try:
+                kin.zero = kin._solve(kin.zero.copy(), kin.closure).copy()
+            except WorkspaceError as err:
+                raise ConfigError(robot_key("model"), config.model, (
+                    f"a model whose zero configuration is assembled, or near one: its closures are {opened:.3g} m open there, "
+                    f"and Newton's method from it does not close them ({err})")) from err
+            kin._q_last = kin.zero.copy()
         self.joint_units = [("m", "N") if "prismatic" in j.type_name() else ("rad", "N m") for j in actuated]  # (position, effort)
         self._R0 = None
 
@@ -357,8 +365,9 @@ class ClosedChainRobot(Robot):
         x = kin.point()
         angle = 0.0
         if self.config.keeps_orientation:
-            if self._R0 is None:
+            if self._R0 is None:  # (the orientation of the assembled zero configuration)
                 ctx0 = kin.plant.CreateDefaultContext()
+                kin.plant.SetPositions(ctx0, kin.zero)
                 self._R0 = kin.frame.CalcPoseInWorld(ctx0).rotation().matrix()
             R = kin.frame.CalcPoseInWorld(kin.ctx).rotation().matrix() @ self._R0.T
             skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])

@@ -207,3 +207,57 @@ def test_statics_on_the_delta_a_force_displaces_it_by_k_inverse_f(tmp_path):
     m = _run("delta_case_a.yaml", tmp_path, **{"controller.law": "KDHDc", "trajectory.kind": "constant", "duration": 3.0,
                                                "wrench.force_W": [10.0, -5.0, 20.0], "controller.k_P": [2e3, 2e3, 1e3]})
     np.testing.assert_allclose(m["final_displacement_mm"], [5.0, -2.5, 20.0], rtol=1e-3)
+
+
+def puu3_as_closed_chain() -> str:
+    """The 3-PUU written as a !ClosedChain from its own model (models/3puu.sdf, a tree written open:
+    every joint at 0) and the closures robots/puu3.py adds (legs 2 and 3 on the platform: a ball at
+    A_i and a distance that keeps the upper joint's axes perpendicular), from its geometry."""
+    from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as g
+    from kdhd_drake.robots.puu3_model import PERPENDICULARITY_ARM as L
+
+    rows = []
+    for i in (1, 2):
+        a, b = (g.r * g.u[i]).tolist(), (g.r * g.u[i] + L * g.t[i]).tolist()
+        rows.append(f"    - !Ball {{body_A: leg_{i + 1}, p_A: [0.0, 0.0, {g.l!r}], body_B: platform, p_B: [{a[0]!r}, {a[1]!r}, {a[2]!r}]}}")
+        rows.append(f"    - !Distance {{body_A: leg_{i + 1}, p_A: [0.0, {L!r}, {g.l!r}], body_B: platform, "
+                    f"p_B: [{b[0]!r}, {b[1]!r}, {b[2]!r}], length: {math.sqrt(2.0) * L!r}}}")
+    return ("robot: !ClosedChain\n  model: 3puu.sdf\n  end_effector_frame: platform\n  coordinates: translation\n"
+            "  keeps_orientation: true\n  closures:\n" + "\n".join(rows) + "\n")
+
+
+def test_the_3puu_as_a_closed_chain_has_the_hand_written_robots_kinematics():
+    """FK, J_p, tau_g (gravity on) and IK of the numeric closed chain against the 3-PUU's closed
+    forms (core.puu3_kinematics), to 1e-9, across the paper's workspace."""
+    from kdhd_drake.core.puu3_kinematics import Puu3Kinematics, forward_kinematics, inverse_kinematics, jacobian
+    from kdhd_drake.robots.base import GRAVITY_W
+    from kdhd_drake.scenario.files import load_scenario_text
+
+    robot = ClosedChainRobot(load_scenario_text(puu3_as_closed_chain()).robot, gravity=True)
+    kin, theirs = robot.kinematics, Puu3Kinematics(g_W=GRAVITY_W)
+    rng = np.random.default_rng(3)
+    for x in [np.array([0.0, 0.0, -0.35])] + [np.array([0.0, 0.0, -0.35]) + rng.uniform(-0.1, 0.1, 3) for _ in range(6)]:
+        q = inverse_kinematics(x)
+        np.testing.assert_allclose(robot.start_positions(x)[kin.q_a_index], q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.forward(q), forward_kinematics(q), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.jacobian(q, x), jacobian(x), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.gravity_effort(q, x), theirs.gravity_effort(q, x), rtol=0, atol=1e-9)
+
+
+def test_the_3puus_case_a_as_a_closed_chain_is_the_hand_written_robots():
+    """Case A (KDHD, comparison I) on the 3-PUU as !ClosedChain (the Python law on the numeric
+    kinematics) against the shipped robot (the compiled law on the closed forms): the same plant,
+    the same closures; x, e and the efforts to 1e-6 (m, N) over the whole run."""
+    from kdhd_drake.scenario.files import load_scenario_text
+    from kdhd_drake.scenario.run import simulate
+
+    shipped = load_scenario(ROOT / "scenarios" / "case_a.yaml")
+    text = (ROOT / "scenarios" / "case_a.yaml").read_text()
+    text = text[:text.index("robot: !Puu3")] + puu3_as_closed_chain() + text[text.index("gravity: false"):]
+    text = text.replace("  n: 10 ", "  n: 10\n  implementation: python ")
+    ours = simulate(load_scenario_text(text))
+    ref = simulate(shipped)
+    assert len(ours.t) == len(ref.t) and ours.scenario.controller.implementation == "python"
+    for name in ("x", "e", "tau", "q"):
+        np.testing.assert_allclose(ours[name], ref[name], rtol=0, atol=1e-6, err_msg=name)
+    assert np.max(np.abs(ref["e"])) > 1e-3 and np.max(ours["closure"]) < 1e-6
