@@ -11,7 +11,8 @@ The kinematics are numeric and general, on the constraint manifold. With q the t
 C = [C_a C_p] (C v = 0):
 
 * the forward kinematics solve c(q_a, q_p) = 0 for q_p by Newton's method from the last solution
-  (a least-squares step, dv_p = -C_p^+ c, so that a closure redundant in a plane is no trouble);
+  (a least-squares step, dv_p = -C_p^+ c, so that a closure redundant in a plane is no trouble;
+  each step kept within the joints' limits, which choose the branch);
 * the manifold's velocities per actuated velocity: v = S q_dot_a, S = [I; -C_p^+ C_a];
 * the task Jacobian t = J_E S q_dot_a (J_E the end-effector point's, W frame), and J_p = (J_E S)^-1,
   q_dot_a = J_p t (eq. 7's J_p of a parallel robot);
@@ -45,7 +46,7 @@ from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, reference_err
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
 
-COORDINATES = {"translation": 3, "planar": 2}  # robot.coordinates: the end-effector point's x, y, z, or x, y (a planar robot)
+COORDINATES = {"translation": 3, "planar": 2, "pose": 6}  # robot.coordinates: the point's x, y, z; its x, y (a planar robot); the frame's whole pose
 
 
 @with_resolved_types
@@ -87,7 +88,8 @@ class ClosedChain:
         "Where the tree closes: a list of `!Ball {body_A, p_A, body_B, p_B}` and `!Distance {body_A, p_A, body_B, p_B, length}`."))
     end_effector_frame: str = documented("tool", doc="The frame whose origin is the controlled point.")
     coordinates: str = documented("translation", doc=(
-        "The task space: `translation` (the point's x, y, z in W) or `planar` (its x, y: a robot moving in the x-y plane)."))
+        "The task space: `translation` (the point's x, y, z in W), `planar` (its x, y: a robot moving in the x-y plane) or "
+        "`pose` (the frame's orientation and position: six actuated joints)."))
     keeps_orientation: bool = documented(True, doc=(
         "The end effector's body keeps its orientation (a Delta's platform): its rotation from the start is checked "
         "(health.max_rotation_rad) and logged; false (a five-bar's tip): not checked."))
@@ -132,7 +134,8 @@ class ClosedChainKinematics(RobotKinematics):
         self.v_p_index = np.array([i for i in range(nv) if i not in set(self.v_a_index)], dtype=int)
         self.quaternions = [j.position_start() for j in (plant.get_joint(i) for i in plant.GetJointIndices())
                             if j.type_name() == "quaternion_floating"]
-        self.zero = plant.GetPositions(self.ctx).copy()  # (the model's zero configuration: assembled)
+        self.lower, self.upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+        self.zero = plant.GetPositions(self.ctx).copy()  # (the model's zero configuration: assembled, or closed by the robot)
         self.tol, self.max_iter = tol, max_iter
         self._q_last = self.zero.copy()
         self._at = None  # the actuated q whose solution the context holds
@@ -161,24 +164,35 @@ class ClosedChainKinematics(RobotKinematics):
         """The largest closure residual at the context's positions [m]."""
         return float(np.max(np.abs(self.closure()[0]))) if self.closures else 0.0
 
-    def _step_positions(self, q, dv) -> np.ndarray:
-        """q moved by the velocity step dv (MapVelocityToQDot: a free body's quaternion too, then normalized)."""
+    def _within_limits(self, q, held=None) -> np.ndarray:
+        """q clipped to the joints' limits, but for the ``held`` positions (the measured ones: kept as measured)."""
+        out = np.clip(q, self.lower, self.upper)
+        if held is not None:
+            out[held] = q[held]
+        return out
+
+    def _step_positions(self, q, dv, held=None) -> np.ndarray:
+        """q moved by the velocity step dv (MapVelocityToQDot: a free body's quaternion too, then
+        normalized), within the joints' limits."""
         self.plant.SetPositions(self.ctx, q)
-        q = q + self.plant.MapVelocityToQDot(self.ctx, dv)
+        q = self._within_limits(q + self.plant.MapVelocityToQDot(self.ctx, dv), held)
         for s in self.quaternions:
             q[s:s + 4] /= np.linalg.norm(q[s:s + 4])
         return q
 
-    def _solve(self, q, residual) -> np.ndarray:
+    def _solve(self, q, residual, held=None) -> np.ndarray:
         """Newton's method on residual(ctx) -> (r, R) (R: d r / d v) from q, a least-squares step;
-        the context left at the solution. A WorkspaceError where it does not converge."""
+        the context left at the solution, every position within its joint's limits but the ``held``
+        ones (a projected Newton: the limits choose the branch, a Stewart leg's positive length). A WorkspaceError
+        where it does not converge."""
+        q = self._within_limits(q, held)
         for _ in range(self.max_iter):
             self.plant.SetPositions(self.ctx, q)
             r, R = residual()
             if np.max(np.abs(r)) < self.tol:
                 return q
             dv = -np.linalg.lstsq(R, r, rcond=1e-10)[0]
-            q = self._step_positions(q, dv)
+            q = self._step_positions(q, dv, held)
         self.plant.SetPositions(self.ctx, q)
         r, _ = residual()
         if np.max(np.abs(r)) < 1e3 * self.tol:
@@ -200,7 +214,7 @@ class ClosedChainKinematics(RobotKinematics):
             C[:, va] = 0.0  # (the actuated positions held)
             return c, C
 
-        self._q_last = self._solve(q, residual)
+        self._q_last = self._solve(q, residual, held=self.q_a_index)
         self._at = q_a.copy()
         return self._q_last
 
@@ -212,9 +226,28 @@ class ClosedChainKinematics(RobotKinematics):
         """The end-effector point at the context's positions, W frame (3)."""
         return self.plant.CalcPointsPositions(self.ctx, self.frame, np.zeros(3), self.plant.world_frame()).ravel()
 
+    def pose(self) -> np.ndarray:
+        """x at the context's positions: the point's task coordinates, or for a pose [quaternion (w, x, y, z); p_W]."""
+        if not self.task.full_pose:
+            return self.point()[:self.num_x]
+        X = self.frame.CalcPoseInWorld(self.ctx)
+        return np.concatenate([X.rotation().ToQuaternion().wxyz(), X.translation()])
+
+    def pose_error(self, x) -> np.ndarray:
+        """x(q) - x as a displacement: the point's, or for a pose [the rotation vector of R R_x^T; p - p_x]."""
+        if not self.task.full_pose:
+            return self.point()[:self.num_x] - x
+        from pydrake.common.eigen_geometry import AngleAxis, Quaternion
+        from pydrake.math import RotationMatrix
+
+        X = self.frame.CalcPoseInWorld(self.ctx)
+        R = X.rotation() @ RotationMatrix(Quaternion(x[:4] / np.linalg.norm(x[:4]))).inverse()
+        aa = AngleAxis(R.matrix())
+        return np.concatenate([aa.angle() * aa.axis(), X.translation() - x[4:]])
+
     def forward(self, q):
         self._ensure(q)
-        return self.point()[:self.num_x]
+        return self.pose()
 
     def manifold_velocities(self) -> np.ndarray:
         """S (nv x n_a): the tree's velocities per actuated velocity, at the context's positions."""
@@ -226,8 +259,11 @@ class ClosedChainKinematics(RobotKinematics):
         return S
 
     def point_jacobian(self) -> np.ndarray:
-        """J_E (num_e x nv): the end-effector point's translational velocity Jacobian, W frame, the task's rows."""
+        """J_E (num_e x nv), W frame: the end-effector point's translational velocity Jacobian, the
+        task's rows; for a pose, the frame's spatial velocity Jacobian [w; v]."""
         W = self.plant.world_frame()
+        if self.task.full_pose:
+            return self.plant.CalcJacobianSpatialVelocity(self.ctx, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W)
         J = self.plant.CalcJacobianTranslationalVelocity(self.ctx, JacobianWrtVariable.kV, self.frame, np.zeros(3), W, W)
         return J[:self.num_e]
 
@@ -258,8 +294,7 @@ class ClosedChainKinematics(RobotKinematics):
 
         def residual():
             c, C = self.closure()
-            e = self.point()[:self.num_x] - x
-            return np.concatenate([c, e]), np.vstack([C.reshape(-1, self.plant.num_velocities()), self.point_jacobian()])
+            return np.concatenate([c, self.pose_error(x)]), np.vstack([C.reshape(-1, self.plant.num_velocities()), self.point_jacobian()])
 
         return self._solve(q, residual).copy()
 
@@ -276,7 +311,8 @@ class ClosedChainRobot(Robot):
     config_type = ClosedChain
     max_condition = 1e3  # a reference pose whose J_E S is worse conditioned is refused (near a singularity)
 
-    def __init__(self, config: Optional[ClosedChain] = None, gravity: bool = False, plant_config=None):
+    def __init__(self, config: Optional[ClosedChain] = None, gravity: bool = False, plant_config=None,
+                 orientation_error: str = "rotation_vector"):
         self.config = config = config or ClosedChain()
         if config.coordinates not in COORDINATES:
             raise ConfigError(robot_key("coordinates"), config.coordinates, "one of " + ", ".join(COORDINATES))
@@ -301,7 +337,7 @@ class ClosedChainRobot(Robot):
         self.closures = _closure_points(plant, instance, config.closures)
         self.kinematics = ClosedChainKinematics(plant, instance, self.closures, actuated, plant.GetFrameByName(config.end_effector_frame,
                                                                                                             instance),
-                                                TaskSpace("translation", size=n))
+                                                TaskSpace("pose", orientation_error) if n == 6 else TaskSpace("translation", size=n))
         kin = self.kinematics
         kin.plant.SetPositions(kin.ctx, kin.zero)
         if kin.closure_error() > 1e-9:  # (a model written open, as the 3-PUU's: assembled by Newton on every position from it)
@@ -318,7 +354,7 @@ class ClosedChainRobot(Robot):
 
     @classmethod
     def from_config(cls, config, gravity, plant_config, orientation_error):
-        return cls(config, gravity, plant_config)
+        return cls(config, gravity, plant_config, orientation_error)
 
     def add_plant(self, builder, plant_config, prefix="", friction=None, contact=None):
         plant, scene_graph, instance = add_model_plant(builder, plant_config, self.model_path, self.gravity, prefix)

@@ -258,6 +258,62 @@ def test_the_3puus_case_a_as_a_closed_chain_is_the_hand_written_robots():
     ours = simulate(load_scenario_text(text))
     ref = simulate(shipped)
     assert len(ours.t) == len(ref.t) and ours.scenario.controller.implementation == "python"
+    assert type(ours.scenario.robot).__name__ == "ClosedChain" and type(ref.scenario.robot).__name__ != "ClosedChain"
     for name in ("x", "e", "tau", "q"):
         np.testing.assert_allclose(ours[name], ref[name], rtol=0, atol=1e-6, err_msg=name)
     assert np.max(np.abs(ref["e"])) > 1e-3 and np.max(ours["closure"]) < 1e-6
+
+
+def stewart_as_closed_chain() -> str:
+    """The Gough–Stewart platform written as a !ClosedChain from its own model (models/stewart.sdf,
+    the reference design) and the six ball constraints robots/stewart.py adds (each rod's end on
+    the platform at b_i), in pose coordinates."""
+    from kdhd_drake.core.stewart_kinematics import DEFAULT_GEOMETRY as g
+
+    rows = [f"    - !Ball {{body_A: rod_{i + 1}, p_A: [0.0, 0.0, 0.0], body_B: platform, p_B: {[float(v) for v in g.b[i]]}}}"
+            for i in range(6)]
+    return ("robot: !ClosedChain\n  model: stewart.sdf\n  end_effector_frame: platform\n  coordinates: pose\n"
+            "  keeps_orientation: false\n  closures:\n" + "\n".join(rows) + "\n")
+
+
+def test_the_stewart_platform_as_a_closed_chain_has_the_hand_written_robots_kinematics():
+    """In pose coordinates: FK, J_p ([w; v], W frame) and IK of the numeric closed chain against
+    core.stewart_kinematics' (its closed-form IK, its J_p rows [(R b_i x n_i)', n_i']) to 1e-9 at
+    poses that turn and translate; tau_g (gravity on) to 1e-6 (the hand-written one is itself a
+    central difference of step 1e-6)."""
+    from kdhd_drake.core.rotation import quat_to_matrix
+    from kdhd_drake.core.stewart_kinematics import DEFAULT_GEOMETRY as g
+    from kdhd_drake.core.stewart_kinematics import displace, gravity_effort, inverse_kinematics, jacobian
+    from kdhd_drake.scenario.files import load_scenario_text
+
+    robot = ClosedChainRobot(load_scenario_text(stewart_as_closed_chain()).robot, gravity=True)
+    kin = robot.kinematics
+    rng = np.random.default_rng(5)
+    for xi in [np.zeros(6)] + [np.concatenate([rng.uniform(-0.08, 0.08, 3), rng.uniform(-0.03, 0.03, 3)]) for _ in range(5)]:
+        pose = displace(g.home, xi)
+        q = inverse_kinematics(pose, g)
+        np.testing.assert_allclose(robot.start_positions(pose)[kin.q_a_index], q, rtol=0, atol=1e-9)
+        x = kin.forward(q)
+        np.testing.assert_allclose(quat_to_matrix(x[:4]), quat_to_matrix(pose[:4]), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(x[4:], pose[4:], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.jacobian(q, x), jacobian(pose, g), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.gravity_effort(q, x), gravity_effort(pose, g), rtol=0, atol=1e-6)
+
+
+def test_the_stewart_platforms_case_a_as_a_closed_chain_is_the_hand_written_robots():
+    """Case A in six coordinates (KDHD, comparison I) on the Stewart platform as !ClosedChain (the
+    Python law on the numeric kinematics) against the shipped robot (the compiled law on its own):
+    x, e (m, rad) and the leg forces to 1e-6 over the whole run."""
+    from kdhd_drake.scenario.files import load_scenario_text
+    from kdhd_drake.scenario.run import simulate
+
+    text = (ROOT / "scenarios" / "stewart_case_a.yaml").read_text()
+    line = next(t for t in text.splitlines() if t.startswith("robot: !Stewart"))
+    text = text.replace(line + "\n", stewart_as_closed_chain()).replace("  n: 10\n", "  n: 10\n  implementation: python\n")
+    ours = simulate(load_scenario_text(text))
+    ref = simulate(load_scenario(ROOT / "scenarios" / "stewart_case_a.yaml"))
+    assert len(ours.t) == len(ref.t) and ours.scenario.controller.implementation == "python"
+    assert type(ours.scenario.robot).__name__ == "ClosedChain" and type(ref.scenario.robot).__name__ != "ClosedChain"
+    for name in ("x", "e", "tau", "q"):
+        np.testing.assert_allclose(ours[name], ref[name], rtol=0, atol=1e-6, err_msg=name)
+    assert np.max(np.abs(ref["e"][:, :3])) > 1e-3 and np.max(ours["closure"]) < 1e-6
