@@ -147,7 +147,8 @@ def bench_scenario(name: str, changes: dict):
 
 ROBOT_RUNS = (("3-PUU, case A (KDHD, I, 0.5 s)", "case_a", 7.0), ("SCARA, scara_approach", "scara_approach", 5.0),
               ("Stewart, case A in six coordinates", "stewart_case_a", 7.0),
-              ("Panda, arm_reorient (pose, null space)", "arm_reorient", 5.0))
+              ("Panda, arm_reorient (pose, null space)", "arm_reorient", 5.0),
+              ("Delta (!ClosedChain), case A", "delta_case_a", 7.0))
 
 
 def python_profile(name: str, duration: float, top: int = 8):
@@ -244,9 +245,9 @@ def robot_benchmark(name: str, duration: float, repeat=3, plant_step: float | No
 
 # The goals of the compiled laws (issue #32): the law per sample [us], and the speed against the
 # plant alone at a 1 ms plant step, by ROBOT_RUNS' scenario.
-LAW_GOAL_US = {"case_a": 5.0, "scara_approach": 5.0, "stewart_case_a": 15.0, "arm_reorient": 15.0}
-PARTS_GOAL = {"case_a": 0.85, "scara_approach": 0.70, "stewart_case_a": 0.85, "arm_reorient": 0.65}  # (issue #44)
-SPEED_GOAL = {"case_a": 0.80, "scara_approach": 0.70, "stewart_case_a": 0.70, "arm_reorient": 0.60}
+LAW_GOAL_US = {"case_a": 5.0, "scara_approach": 5.0, "stewart_case_a": 15.0, "arm_reorient": 15.0, "delta_case_a": 30.0}
+PARTS_GOAL = {"case_a": 0.85, "scara_approach": 0.70, "stewart_case_a": 0.85, "arm_reorient": 0.65, "delta_case_a": 0.70}  # (issue #44)
+SPEED_GOAL = {"case_a": 0.80, "scara_approach": 0.70, "stewart_case_a": 0.70, "arm_reorient": 0.60, "delta_case_a": 0.60}  # (the Delta: #46)
 
 
 class _LookedUpLaw:

@@ -28,7 +28,7 @@ endforeach()
 
 # The law's sample and the arms' kinematics, once: in the bindings (_laws) and in the Franka's
 # torque loop (_franka).
-add_library(kdhd_laws STATIC src/step.cpp src/serial.cpp)
+add_library(kdhd_laws STATIC src/step.cpp src/serial.cpp src/closed_chain.cpp)
 set_target_properties(kdhd_laws PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(kdhd_laws SYSTEM PUBLIC "${CMEEL_PREFIX}/include" "${CMEEL_PREFIX}/include/eigen3")
 # Pinocchio's own compile definitions (from its pinocchio_headers target)

@@ -22,7 +22,6 @@ controller:
   comparison: I
   Ts: 0.005
   n: 10
-  implementation: python            # (a closed chain has no compiled model yet: the Python law)
 trajectory:
   kind: trapezoid
   start_W: [0.0, 0.36]              # m

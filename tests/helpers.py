@@ -1,6 +1,7 @@
 """Measurements shared by several test modules (on sys.path through conftest.py)."""
 
 import hashlib
+import math
 import os
 import shutil
 from pathlib import Path
@@ -124,3 +125,32 @@ def with_blocks(text: str, extra: str) -> str:
         if not skipping:
             out.append(line)
     return "\n".join(out).rstrip("\n") + "\n" + extra.rstrip("\n") + "\n"
+
+
+def puu3_as_closed_chain() -> str:
+    """The 3-PUU written as a !ClosedChain from its own model (models/3puu.sdf, a tree written open:
+    every joint at 0) and the closures robots/puu3.py adds (legs 2 and 3 on the platform: a ball at
+    A_i and a distance that keeps the upper joint's axes perpendicular), from its geometry."""
+    from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as g
+    from kdhd_drake.robots.puu3_model import PERPENDICULARITY_ARM as L
+
+    rows = []
+    for i in (1, 2):
+        a, b = (g.r * g.u[i]).tolist(), (g.r * g.u[i] + L * g.t[i]).tolist()
+        rows.append(f"    - !Ball {{body_A: leg_{i + 1}, p_A: [0.0, 0.0, {g.l!r}], body_B: platform, p_B: [{a[0]!r}, {a[1]!r}, {a[2]!r}]}}")
+        rows.append(f"    - !Distance {{body_A: leg_{i + 1}, p_A: [0.0, {L!r}, {g.l!r}], body_B: platform, "
+                    f"p_B: [{b[0]!r}, {b[1]!r}, {b[2]!r}], length: {math.sqrt(2.0) * L!r}}}")
+    return ("robot: !ClosedChain\n  model: 3puu.sdf\n  end_effector_frame: platform\n  coordinates: translation\n"
+            "  keeps_orientation: true\n  closures:\n" + "\n".join(rows) + "\n")
+
+
+def stewart_as_closed_chain() -> str:
+    """The Gough–Stewart platform written as a !ClosedChain from its own model (models/stewart.sdf,
+    the reference design) and the six ball constraints robots/stewart.py adds (each rod's end on
+    the platform at b_i), in pose coordinates."""
+    from kdhd_drake.core.stewart_kinematics import DEFAULT_GEOMETRY as g
+
+    rows = [f"    - !Ball {{body_A: rod_{i + 1}, p_A: [0.0, 0.0, 0.0], body_B: platform, p_B: {[float(v) for v in g.b[i]]}}}"
+            for i in range(6)]
+    return ("robot: !ClosedChain\n  model: stewart.sdf\n  end_effector_frame: platform\n  coordinates: pose\n"
+            "  keeps_orientation: false\n  closures:\n" + "\n".join(rows) + "\n")

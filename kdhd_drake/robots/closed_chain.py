@@ -183,14 +183,18 @@ class ClosedChainKinematics(RobotKinematics):
     def _solve(self, q, residual, held=None) -> np.ndarray:
         """Newton's method on residual(ctx) -> (r, R) (R: d r / d v) from q, a least-squares step;
         the context left at the solution, every position within its joint's limits but the ``held``
-        ones (a projected Newton: the limits choose the branch, a Stewart leg's positive length). A WorkspaceError
-        where it does not converge."""
+        ones (a projected Newton: the limits choose the branch, a Stewart leg's positive length), and
+        one more step once the residual is below ``tol`` (the solution then to round-off, the same
+        whichever path led there: the compiled law's twin agrees to it). A WorkspaceError where it
+        does not converge."""
         q = self._within_limits(q, held)
+        polished = False
         for _ in range(self.max_iter):
             self.plant.SetPositions(self.ctx, q)
             r, R = residual()
-            if np.max(np.abs(r)) < self.tol:
+            if polished:
                 return q
+            polished = np.max(np.abs(r)) < self.tol  # (then one more step: to round-off, whatever the path that came here)
             dv = -np.linalg.lstsq(R, r, rcond=1e-10)[0]
             q = self._step_positions(q, dv, held)
         self.plant.SetPositions(self.ctx, q)
@@ -286,6 +290,13 @@ class ClosedChainKinematics(RobotKinematics):
         J_p = np.linalg.inv(self.point_jacobian() @ S)
         return J_p.T @ (S.T @ self.plant.CalcMassMatrix(self.ctx) @ S) @ J_p
 
+    def compile_into(self, native) -> None:
+        """This chain in a compiled law (:mod:`kdhd_drake.core.compiled`): its tree described to a
+        Pinocchio model (:func:`describe_closed_chain`), its closures, its end effector, its
+        actuated joints, the assembled zero configuration, the Newton's tolerances."""
+        native.set_closed_chain(bool(np.any(self.plant.gravity_field().gravity_vector())), self.tol, self.max_iter)
+        describe_closed_chain(self, native)
+
     def inverse(self, x, q_guess=None) -> np.ndarray:
         """The tree's positions with the end-effector point at ``x`` (the task's coordinates, W
         frame), from ``q_guess`` (all positions; default the model's zero configuration)."""
@@ -297,6 +308,77 @@ class ClosedChainKinematics(RobotKinematics):
             return np.concatenate([c, self.pose_error(x)]), np.vstack([C.reshape(-1, self.plant.num_velocities()), self.point_jacobian()])
 
         return self._solve(q, residual).copy()
+
+
+def describe_closed_chain(kin: ClosedChainKinematics, native) -> None:
+    """Describe the tree of ``kin``'s plant to the compiled law's Pinocchio model, joint by joint
+    from the world outward: a revolute or prismatic joint with its axis and its frame F in its
+    parent joint's frame; a universal joint as two revolute ones (R_FM = R_x(q0) R_y(q1)); a free
+    body's joint as Pinocchio's free flyer (positions [p; x, y, z, w] for Drake's [w, x, y, z; p]);
+    welds folded into the body they hang from. Then each body's spatial inertia on its joint, the
+    closures' points, the end effector, the actuated joints and the zero configuration, in
+    Pinocchio's positions."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.tree import PrismaticJoint, QuaternionFloatingJoint, RevoluteJoint, UniversalJoint, WeldJoint
+
+    plant = kin.plant
+    world = plant.world_body().index()
+    joint_of, X_JB = {world: 0}, {world: RigidTransform()}  # the Pinocchio joint a body moves with, and the body in its frame
+    pin_q = {}  # Drake's position index -> Pinocchio's (a free body's: its seven)
+    todo = [plant.get_joint(i) for i in plant.GetJointIndices()]
+
+    def m4(X):
+        return np.ascontiguousarray(X.GetAsMatrix4())
+
+    while todo:
+        j = next((j for j in todo if j.parent_body().index() in joint_of), None)
+        if j is None:
+            raise ConfigError(robot_key("model"), todo[0].name(), "a tree of bodies rooted at the world")
+        todo.remove(j)
+        P, C = j.parent_body().index(), j.child_body().index()
+        X_PF, X_CM = j.frame_on_parent().GetFixedPoseInBodyFrame(), j.frame_on_child().GetFixedPoseInBodyFrame()
+        X_F = X_JB[P] @ X_PF
+        s0 = j.position_start()
+        lo, hi = (float(v) for v in (j.position_lower_limits()[0], j.position_upper_limits()[0])) if j.num_positions() == 1 else (0, 0)
+        if isinstance(j, WeldJoint):
+            joint_of[C], X_JB[C] = joint_of[P], X_F @ j.X_FM() @ X_CM.inverse()
+            continue
+        if isinstance(j, (RevoluteJoint, PrismaticJoint)):
+            kind, axis = (0, j.revolute_axis()) if isinstance(j, RevoluteJoint) else (1, j.translation_axis())
+            joint_of[C], iq = native.chain_add_joint(joint_of[P], kind, np.ascontiguousarray(axis, dtype=float), m4(X_F), lo, hi)
+            pin_q[s0] = iq
+        elif isinstance(j, UniversalJoint):
+            lo2, hi2 = j.position_lower_limits(), j.position_upper_limits()
+            first, iq = native.chain_add_joint(joint_of[P], 0, np.array([1.0, 0.0, 0.0]), m4(X_F), float(lo2[0]), float(hi2[0]))
+            joint_of[C], iq2 = native.chain_add_joint(first, 0, np.array([0.0, 1.0, 0.0]), np.eye(4), float(lo2[1]), float(hi2[1]))
+            pin_q[s0], pin_q[s0 + 1] = iq, iq2
+        elif isinstance(j, QuaternionFloatingJoint):
+            joint_of[C], iq = native.chain_add_joint(joint_of[P], 2, np.zeros(3), m4(X_F), 0.0, 0.0)
+            for d, p in zip(range(7), (6, 3, 4, 5, 0, 1, 2)):  # Drake [w, x, y, z, px, py, pz] -> Pinocchio [px, py, pz, x, y, z, w]
+                pin_q[s0 + d] = iq + p
+        else:
+            raise ConfigError(robot_key("model"), j.name(), (
+                "revolute, prismatic, universal and weld joints and free bodies, for the compiled law (it has a "
+                f"{j.type_name()} joint); or controller.implementation: python"))
+        X_JB[C] = X_CM.inverse()
+    for b in plant.GetBodyIndices(kin.instance):
+        body = plant.get_body(b)
+        M = body.default_spatial_inertia()
+        if not M.get_mass() > 0:
+            continue
+        com = M.get_com()
+        native.chain_add_body(joint_of[b], M.get_mass(), np.ascontiguousarray(com),
+                              np.ascontiguousarray(M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()), m4(X_JB[b]))
+    for kind, A, p_A, B, p_B, length in kin.closures:
+        native.chain_add_closure(0 if kind == "ball" else 1, joint_of[A.index()], np.ascontiguousarray(X_JB[A.index()] @ p_A),
+                                 joint_of[B.index()], np.ascontiguousarray(X_JB[B.index()] @ p_B), float(length))
+    q_zero = np.zeros(len(pin_q))
+    for d, p in pin_q.items():
+        q_zero[p] = kin.zero[d]
+    E = kin.frame.body().index()
+    native.chain_finalize(joint_of[E], m4(X_JB[E] @ kin.frame.GetFixedPoseInBodyFrame()),
+                          [int(pin_q[int(i)]) for i in kin.q_a_index], np.ascontiguousarray(q_zero))
+    kin.pinocchio_positions = pin_q  # (for the tests: Drake's position index -> Pinocchio's)
 
 
 @dataclass(eq=False)

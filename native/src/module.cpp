@@ -2,11 +2,13 @@
 // buffers the caller owns (Drake's own state vectors): raw nb::ndarray, no conversion.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include "bus.hpp"
+#include "closed_chain.hpp"
 #include "laws.hpp"
 #include "parallel.hpp"
 #include "serial.hpp"
@@ -170,6 +172,28 @@ NB_MODULE(_laws, m) {
         MatrixXd J = L.J;
         L.kin->jacobian(q.data(), x.data(), J);
         return smallest_singular_value(J);
+      })
+      // A closed chain: its tree joint by joint (robots.closed_chain.describe_closed_chain), its
+      // closures, its end effector, its actuated joints and its assembled zero configuration.
+      .def("set_closed_chain", [](Law& L, bool gravity, double tol, int max_iter) {
+        L.kin = make_closed_chain(L.task, gravity, tol, max_iter);
+      })
+      .def("chain_add_joint", [](Law& L, int parent, int kind, const In& axis, const In2& X_parent_joint, double lower, double upper) {
+        return chain_add_joint(*L.kin, parent, kind, Map<const Vec3>(axis.data()), pose(X_parent_joint), lower, upper);
+      })
+      .def("chain_add_body", [](Law& L, int joint, double mass, const In& com, const In2& I_com, const In2& X_joint_body) {
+        chain_add_body(*L.kin, joint, mass, Map<const Vec3>(com.data()), Mat3(mat(I_com)), pose(X_joint_body));
+      })
+      .def("chain_add_closure", [](Law& L, int kind, int joint_a, const In& p_a, int joint_b, const In& p_b, double length) {
+        chain_add_closure(*L.kin, kind, joint_a, Map<const Vec3>(p_a.data()), joint_b, Map<const Vec3>(p_b.data()), length);
+      })
+      .def("chain_finalize", [](Law& L, int joint, const In2& X_joint_frame, const std::vector<int>& actuated, const In& q_zero) {
+        chain_finalize(*L.kin, joint, pose(X_joint_frame), actuated, vec(q_zero));
+        resize(L);
+      })
+      .def("chain_positions", [](Law& L, const In& q_a) {  // the tree's positions (Pinocchio's) at q_a
+        const VectorXd q = chain_positions(*L.kin, vec(q_a));
+        return std::vector<double>(q.data(), q.data() + q.size());
       })
       .def("set_health", [](Law& L, int every, const In& limits) {  // the health check in the call (0: off)
         L.health_every = every, L.health_limits = vec(limits), L.health_k = 0;

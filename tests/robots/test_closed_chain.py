@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pytest
 from conftest import ROOT
+from helpers import puu3_as_closed_chain, stewart_as_closed_chain
 
 from kdhd_drake.robots.closed_chain import ClosedChainRobot
 from kdhd_drake.scenario.files import load_scenario, with_changes
@@ -209,23 +210,6 @@ def test_statics_on_the_delta_a_force_displaces_it_by_k_inverse_f(tmp_path):
     np.testing.assert_allclose(m["final_displacement_mm"], [5.0, -2.5, 20.0], rtol=1e-3)
 
 
-def puu3_as_closed_chain() -> str:
-    """The 3-PUU written as a !ClosedChain from its own model (models/3puu.sdf, a tree written open:
-    every joint at 0) and the closures robots/puu3.py adds (legs 2 and 3 on the platform: a ball at
-    A_i and a distance that keeps the upper joint's axes perpendicular), from its geometry."""
-    from kdhd_drake.core.puu3_kinematics import DEFAULT_GEOMETRY as g
-    from kdhd_drake.robots.puu3_model import PERPENDICULARITY_ARM as L
-
-    rows = []
-    for i in (1, 2):
-        a, b = (g.r * g.u[i]).tolist(), (g.r * g.u[i] + L * g.t[i]).tolist()
-        rows.append(f"    - !Ball {{body_A: leg_{i + 1}, p_A: [0.0, 0.0, {g.l!r}], body_B: platform, p_B: [{a[0]!r}, {a[1]!r}, {a[2]!r}]}}")
-        rows.append(f"    - !Distance {{body_A: leg_{i + 1}, p_A: [0.0, {L!r}, {g.l!r}], body_B: platform, "
-                    f"p_B: [{b[0]!r}, {b[1]!r}, {b[2]!r}], length: {math.sqrt(2.0) * L!r}}}")
-    return ("robot: !ClosedChain\n  model: 3puu.sdf\n  end_effector_frame: platform\n  coordinates: translation\n"
-            "  keeps_orientation: true\n  closures:\n" + "\n".join(rows) + "\n")
-
-
 def test_the_3puu_as_a_closed_chain_has_the_hand_written_robots_kinematics():
     """FK, J_p, tau_g (gravity on) and IK of the numeric closed chain against the 3-PUU's closed
     forms (core.puu3_kinematics), to 1e-9, across the paper's workspace."""
@@ -262,18 +246,6 @@ def test_the_3puus_case_a_as_a_closed_chain_is_the_hand_written_robots():
     for name in ("x", "e", "tau", "q"):
         np.testing.assert_allclose(ours[name], ref[name], rtol=0, atol=1e-6, err_msg=name)
     assert np.max(np.abs(ref["e"])) > 1e-3 and np.max(ours["closure"]) < 1e-6
-
-
-def stewart_as_closed_chain() -> str:
-    """The Gough–Stewart platform written as a !ClosedChain from its own model (models/stewart.sdf,
-    the reference design) and the six ball constraints robots/stewart.py adds (each rod's end on
-    the platform at b_i), in pose coordinates."""
-    from kdhd_drake.core.stewart_kinematics import DEFAULT_GEOMETRY as g
-
-    rows = [f"    - !Ball {{body_A: rod_{i + 1}, p_A: [0.0, 0.0, 0.0], body_B: platform, p_B: {[float(v) for v in g.b[i]]}}}"
-            for i in range(6)]
-    return ("robot: !ClosedChain\n  model: stewart.sdf\n  end_effector_frame: platform\n  coordinates: pose\n"
-            "  keeps_orientation: false\n  closures:\n" + "\n".join(rows) + "\n")
 
 
 def test_the_stewart_platform_as_a_closed_chain_has_the_hand_written_robots_kinematics():

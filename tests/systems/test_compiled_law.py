@@ -29,6 +29,12 @@ ROBOTS = {  # scenario, changes: one of each robot and task space
     "panda_pose_classic": ("arm_nullspace.yaml", {"robot.nullspace.kind": "classic"}),
     "panda_pose_none": ("arm_nullspace.yaml", {"robot.nullspace.kind": "none"}),
     "panda_quaternion": ("arm_pose_step.yaml", {"controller.orientation_error": "quaternion"}),
+    # the closed chains (robot: !ClosedChain: Pinocchio's tree, the Newton and the projections in Eigen)
+    "delta": ("delta_case_a.yaml", {}),
+    "delta_gravity": ("delta_case_a.yaml", {"gravity": True}),
+    "five_bar": ("five_bar_case_a.yaml", {}),
+    "3puu_closed_chain": ("case_a.yaml", {"gravity": True, "robot": "puu3"}),  # (universal joints)
+    "stewart_closed_chain": ("stewart_case_a.yaml", {"gravity": True, "robot": "stewart"}),  # (a pose; a free body)
 }
 # The agreement asked of each: round-off, except the Stewart platform's gravity, a central difference
 # of the potential (step 1e-6) whose rounding is ~1e-16 V / 1e-6: 1e-9 N on forces of ~10 N.
@@ -36,8 +42,25 @@ TOLERANCE = {"stewart": 1e-8}
 FILTERS = [("gl", 0.5), ("gl_long", 0.5), ("oustaloup", 0.5), ("cfe_tustin", 0.5), ("cfe_al_alaoui", 1.3), ("gl", 1.3)]
 
 
+def _scenario(robot, **more):
+    """ROBOTS' scenario of ``robot``, with ``more`` changes; "robot": the 3-PUU or the Stewart
+    platform written as a !ClosedChain (helpers)."""
+    from helpers import puu3_as_closed_chain, stewart_as_closed_chain
+
+    from kdhd_drake.scenario.files import load_scenario_text
+
+    name, changes = ROBOTS[robot]
+    changes = {**changes, **more}
+    chain = changes.pop("robot", None)
+    if chain is not None:
+        changes["robot"] = load_scenario_text({"puu3": puu3_as_closed_chain, "stewart": stewart_as_closed_chain}[chain]()).robot
+    return resolve(with_changes(load_scenario(SCENARIOS / name), changes))
+
+
 def _start(r, x0):
     robot, kin = r.robot, r.law.kinematics
+    if hasattr(robot, "start_positions"):  # a closed chain
+        return robot.start_positions(x0)[kin.q_a_index]
     if hasattr(robot, "start_joint_positions"):
         return robot.start_joint_positions(x0)
     if hasattr(kin, "reset"):  # the Stewart platform
@@ -82,8 +105,7 @@ def _compare(r, samples=40, seed=0):
 @pytest.mark.parametrize("robot", list(ROBOTS))
 @pytest.mark.parametrize("law", ["KD", "KDHD", "KDHDc"])
 def test_compiled_law_is_the_python_law_for_every_robot_and_law(robot, law):
-    name, changes = ROBOTS[robot]
-    r = resolve(with_changes(load_scenario(SCENARIOS / name), {**changes, "controller.law": law}))
+    r = _scenario(robot, **{"controller.law": law})
     worst = _compare(r)
     assert max(worst.values()) < TOLERANCE.get(robot, 1e-10), worst
 
@@ -101,11 +123,9 @@ def test_compiled_law_is_the_python_law_for_every_discretisation(robot, kind, al
 
 @pytest.mark.parametrize("derivative", ["backward_difference", "measured_velocity"])
 @pytest.mark.parametrize("history_start", ["first_sample", "zeros"])
-@pytest.mark.parametrize("robot", ["3puu", "stewart", "scara_schoenflies"])
+@pytest.mark.parametrize("robot", ["3puu", "stewart", "scara_schoenflies", "delta"])
 def test_compiled_law_is_the_python_law_for_both_derivatives_and_history_starts(robot, derivative, history_start):
-    name, changes = ROBOTS[robot]
-    r = resolve(with_changes(load_scenario(SCENARIOS / name), {
-        **changes, "controller.derivative": derivative, "controller.history_start": history_start}))
+    r = _scenario(robot, **{"controller.derivative": derivative, "controller.history_start": history_start})
     worst = _compare(r)
     assert max(worst.values()) < TOLERANCE.get(robot, 1e-10), worst
 
