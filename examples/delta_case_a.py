@@ -1,6 +1,7 @@
-"""The paper's case study A on a Delta robot (robot: !ClosedChain, models/delta.sdf).
+"""The paper's case study A on a Delta robot (robot: !ClosedChain, models/delta.sdf), or on the
+planar five-bar (--robot five_bar, models/five_bar.sdf: 50 mm along x and y).
 
-    python examples/delta_case_a.py --out examples_out/delta [--jobs 2] [--no-recording]
+    python examples/delta_case_a.py --out examples_out/delta [--robot five_bar] [--jobs 2] [--no-recording]
 
 scenarios/delta_case_a.yaml: the four-phase trapezoid (0.1 m along x, y and z, as the paper's),
 t_ramp 0.5 and 1 s, KD against KDHD and KDHDc with the three Table 2 comparisons (18 runs), the
@@ -23,17 +24,28 @@ STUDY = Study(scenario="delta_case_a", prefix="delta", components=("x", "y", "z"
               forces_title="Delta robot: shoulder torques (comparison I, t_ramp 0.5 s)")
 
 
-def record(path, law="KDHD"):
+FIVE_BAR = Study(scenario="five_bar_case_a", prefix="five_bar", components=("x", "y"), displacements=(0.05, 0.05),
+                 effort="joint", effort_unit="N m", what="Case A on the five-bar", sizes="(50 mm along x, y)", units="x, y [mm]",
+                 coordinates_title="Planar five-bar, case A (comparison I)",
+                 forces_title="Planar five-bar: base joint torques (comparison I, t_ramp 0.5 s)")
+STUDIES = {"delta": STUDY, "five_bar": FIVE_BAR}
+CAMERAS = {"delta": ([1.0, -1.2, 0.2], [0.0, 0.0, -0.45]), "five_bar": ([0.0, 0.3, 0.9], [0.0, 0.3, 0.0])}
+
+
+def record(path, study=STUDY, law="KDHD"):
     """A Meshcat recording of case A (comparison I, t_ramp 0.5 s), as a page that plays offline."""
     from kdhd_drake.app.animation import record_scenario
 
-    record_scenario(path, with_changes(shipped_scenario("delta_case_a"), {"controller.law": law}),
-                    camera_W=[1.0, -1.2, 0.2], target_W=[0.0, 0.0, -0.45], lift_m=0.0)
+    camera, target = CAMERAS[study.prefix]
+    record_scenario(path, with_changes(shipped_scenario(study.scenario), {"controller.law": law}), camera_W=camera, target_W=target,
+                    lift_m=0.0)
 
 
 if __name__ == "__main__":
     ap = script_parser(__doc__)
     ap.add_argument("--out", default="examples_out/delta", help="output folder")
     ap.add_argument("--jobs", type=int, default=None, help="parallel runs (default: all cores)")
-    ap.add_argument("--no-recording", action="store_true", help="skip delta_case_a.html")
-    main(STUDY, ap.parse_args(), record)
+    ap.add_argument("--robot", choices=tuple(STUDIES), default="delta", help="the closed chain")
+    ap.add_argument("--no-recording", action="store_true", help="skip the Meshcat recording (delta_case_a.html)")
+    args = ap.parse_args()
+    main(STUDIES[args.robot], args, lambda path: record(path, STUDIES[args.robot]))

@@ -202,11 +202,14 @@ def test_case_a_runs_with_the_loops_closed_and_settles_where_the_reference_is(sc
     np.testing.assert_allclose(m["final_displacement_mm"], m["static_displacement_expected_mm"], rtol=0, atol=1e-6)
 
 
-def test_statics_on_the_delta_a_force_displaces_it_by_k_inverse_f(tmp_path):
-    """A constant force on the platform, gravity off: KDHDc's steady state is K^-1 F (case B's
-    rule), from the robot's own plant with its closures."""
+@pytest.mark.parametrize("gravity", [False, True])
+def test_statics_on_the_delta_a_force_displaces_it_by_k_inverse_f(tmp_path, gravity):
+    """A constant force on the platform: KDHDc's steady state is K^-1 F (case B's rule), from the
+    robot's own plant with its closures; with gravity on too, the controller compensating it
+    through the closed chain (tau_g = -S^T g, checked above against the potential energy)."""
     m = _run("delta_case_a.yaml", tmp_path, **{"controller.law": "KDHDc", "trajectory.kind": "constant", "duration": 3.0,
-                                               "wrench.force_W": [10.0, -5.0, 20.0], "controller.k_P": [2e3, 2e3, 1e3]})
+                                               "wrench.force_W": [10.0, -5.0, 20.0], "controller.k_P": [2e3, 2e3, 1e3],
+                                               "gravity": gravity})
     np.testing.assert_allclose(m["final_displacement_mm"], [5.0, -2.5, 20.0], rtol=1e-3)
 
 
