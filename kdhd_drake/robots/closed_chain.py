@@ -51,8 +51,8 @@ COORDINATES = {"translation": 3, "planar": 2, "pose": 6}  # robot.coordinates: t
 
 @with_resolved_types
 @dataclass
-class Ball:
-    """A closure making two points one (a spherical joint): ``p_A`` on ``body_A`` at ``p_B`` on ``body_B``."""
+class ClosurePoints:
+    """The two points a closure joins: ``p_A`` on ``body_A`` and ``p_B`` on ``body_B``."""
 
     body_A: str = documented("", doc="The first body's name in the model.")
     p_A: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_A, in body_A's frame.")
@@ -62,13 +62,15 @@ class Ball:
 
 @with_resolved_types
 @dataclass
-class Distance:
+class Ball(ClosurePoints):
+    """A closure making two points one (a spherical joint)."""
+
+
+@with_resolved_types
+@dataclass
+class Distance(ClosurePoints):
     """A closure holding two points at ``length`` (a massless rod with ball joints at both ends)."""
 
-    body_A: str = documented("", doc="The first body's name in the model.")
-    p_A: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_A, in body_A's frame.")
-    body_B: str = documented("", doc="The second body's name in the model.")
-    p_B: list[float] = documented(factory=lambda: [0.0, 0.0, 0.0], unit="m", doc="The point on body_B, in body_B's frame.")
     length: float = documented(0.0, unit="m", doc="The rod's length, > 0.")
 
 
