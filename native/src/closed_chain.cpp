@@ -14,6 +14,7 @@
 #include <Eigen/QR>
 
 #include "closed_chain.hpp"
+#include "pinocchio_tree.hpp"
 
 namespace kdhd {
 namespace {
@@ -24,12 +25,7 @@ struct Closure {
   double length = 0.0;
 };
 
-struct ClosedChain : Kinematics {
-  pinocchio::Model model;
-  std::unique_ptr<pinocchio::Data> data;
-  pinocchio::FrameIndex frame = 0;
-  TaskSpace task;
-  bool gravity = false;
+struct ClosedChain : PinocchioTree {
   double tol = 1e-12;
   int max_iter = 50;
   std::vector<Closure> closures;
@@ -43,7 +39,7 @@ struct ClosedChain : Kinematics {
   MatrixXd C, S, JE;
   Eigen::Matrix<double, 6, Eigen::Dynamic> J6;
 
-  ClosedChain() { parallel = true; }
+  ClosedChain() { parallel = true, gravity = false; }
 
   void kinematics(const VectorXd& q) {
     pinocchio::computeJointJacobians(model, *data, q);  // (and the forward kinematics)
@@ -174,8 +170,6 @@ ClosedChain& chain_of(Kinematics& k) {
   if (chain == nullptr) throw std::invalid_argument("not a closed chain's law");
   return *chain;
 }
-
-pinocchio::SE3 se3(const Eigen::Matrix4d& T) { return pinocchio::SE3(Mat3(T.topLeftCorner<3, 3>()), Vec3(T.topRightCorner<3, 1>())); }
 
 }  // namespace
 

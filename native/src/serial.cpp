@@ -10,6 +10,7 @@
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
+#include "pinocchio_tree.hpp"
 #include "serial.hpp"
 
 namespace kdhd {
@@ -25,12 +26,7 @@ struct Damping {
   }
 };
 
-struct SerialArm : Kinematics {
-  pinocchio::Model model;
-  std::unique_ptr<pinocchio::Data> data;
-  pinocchio::FrameIndex frame = 0;
-  TaskSpace task;
-  bool gravity = true;
+struct SerialArm : PinocchioTree {
   int nullspace = 0;  // 0 none, 1 dynamic, 2 classic
   VectorXd K_n, D_n, q_n;
   bool has_posture = false;
@@ -149,10 +145,6 @@ static SerialArm& arm_of(Kinematics& k) {
   auto* arm = dynamic_cast<SerialArm*>(&k);
   if (arm == nullptr) throw std::invalid_argument("not a serial arm's law");
   return *arm;
-}
-
-static pinocchio::SE3 se3(const Eigen::Matrix4d& T) {
-  return pinocchio::SE3(Mat3(T.topLeftCorner<3, 3>()), Vec3(T.topRightCorner<3, 1>()));
 }
 
 int serial_add_joint(Kinematics& k, int parent, int kind, const Vec3& axis, const Eigen::Matrix4d& X_parent_joint,
