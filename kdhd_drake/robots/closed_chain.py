@@ -501,6 +501,23 @@ class ClosedChainRobot(Robot):
         builder.Connect(handles.plant.get_state_output_port(), obs.get_input_port(0))
         return obs
 
+    def controller_health(self, health, Ts):
+        """The singularity check in the controller's sample, on the J_p it computed: its condition
+        number (that of J_E S) above :attr:`max_condition` is a fault (the compiled call's twin:
+        ClosedChain::health, native/src/closed_chain.cpp); the closure stays with the plant's observer."""
+        from ..core.health import SINGULAR, Fault, HealthCheck, samples_between_checks
+
+        def check(q, x):
+            cond = float(np.linalg.cond(self.kinematics.jacobian(q, x)))
+            return None if cond < self.max_condition else Fault(SINGULAR, -1, cond)
+
+        return HealthCheck(samples_between_checks(health.check_period, Ts), np.array([self.max_condition]), check, self.fault_words)
+
+    def fault_words(self, fault) -> str:
+        """What :meth:`controller_health`'s fault says."""
+        return (f"the closed chain is near a singularity: the condition number of J_E S is {fault.value:.3g} > "
+                f"{self.max_condition:g}")
+
     def check_reference(self, trajectory, times):
         """The inverse kinematics converge, and J_E S is well conditioned, at every 10th sample and
         at the reference's breakpoints (continued from the previous solution)."""

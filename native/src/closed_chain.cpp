@@ -12,6 +12,7 @@
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include "closed_chain.hpp"
 #include "pinocchio_tree.hpp"
@@ -149,6 +150,15 @@ struct ClosedChain : PinocchioTree {
   void jacobian(const double* q, const double*, MatrixXd& J) override {
     solve(q);
     J = (JE * S).inverse();
+  }
+
+  // ClosedChainRobot.controller_health: J_p's condition number (J_E S's) at or above limits(0) is a fault.
+  Fault health(const double*, const double*, const MatrixXd& J, const VectorXd& limits) override {
+    const Eigen::JacobiSVD<MatrixXd> svd(J);
+    const VectorXd& s = svd.singularValues();
+    const double cond = s(0) / s(s.size() - 1);
+    if (!(cond < limits(0))) return Fault{SINGULAR, -1, cond};
+    return {};
   }
 
   // tau_g = -S^T g(q): Pinocchio's generalized gravity is the effort that balances it (the negative of Drake's force of gravity)

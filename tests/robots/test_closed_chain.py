@@ -292,3 +292,32 @@ def test_the_stewart_platforms_case_a_as_a_closed_chain_is_the_hand_written_robo
     for name in ("x", "e", "tau", "q"):
         np.testing.assert_allclose(ours[name], ref[name], rtol=0, atol=1e-6, err_msg=name)
     assert np.max(np.abs(ref["e"][:, :3])) > 1e-3 and np.max(ours["closure"]) < 1e-6
+
+
+def test_the_in_sample_singularity_check_is_the_condition_number_of_the_closed_forms_jacobian():
+    """ClosedChainRobot.controller_health (the Python check) and the compiled call's twin: at the
+    Delta's start pose the condition number they read is that of dx/dtheta by central differences
+    of the closed-form forward kinematics (1e-5); healthy below the limit (10^3), and with a limit
+    under that value both find the fault, at the same value (1e-9)."""
+    from kdhd_drake.core.compiled import CompiledLaw
+    from kdhd_drake.core.health import SINGULAR
+    from kdhd_drake.scenario.resolve import resolve
+
+    r = resolve(load_scenario(ROOT / "scenarios" / "delta_case_a.yaml"))
+    robot, kin = r.robot, r.law.kinematics
+    x = np.array([0.05, -0.1, -0.6])
+    theta = robot.start_positions(x)[kin.q_a_index]
+    h = 1e-6
+    fd = np.column_stack([(delta_forward(theta + h * e) - delta_forward(theta - h * e)) / (2 * h) for e in np.eye(3)])
+    cond = float(np.linalg.cond(fd))
+    assert 1.0 < cond < robot.max_condition
+    assert robot.controller_health(r.scenario.health, r.Ts).check(theta, x) is None
+    robot.max_condition = cond / 2  # (the instance's limit, below this pose's)
+    fault = robot.controller_health(r.scenario.health, r.Ts).check(theta, x)
+    assert fault.code == SINGULAR and fault.value == pytest.approx(cond, rel=1e-5) and "near a singularity" in robot.fault_words(fault)
+    compiled = CompiledLaw(r.law)
+    compiled.native.set_health(1, np.array([cond / 2]))
+    state, diag, tau = np.zeros(compiled.state_size), np.zeros(compiled.diagnostics_size), np.zeros(3)
+    assert compiled.native.step(np.zeros(compiled.state_size), False, theta, x, np.zeros(0), np.zeros(0), state, diag, tau) == -1.0
+    code, index, value = compiled.native.fault
+    assert int(code) == SINGULAR and index == -1 and value == pytest.approx(fault.value, rel=1e-9)
