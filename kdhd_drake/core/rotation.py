@@ -108,6 +108,13 @@ def orientation_error(q_d, q, kind: str = "rotation_vector") -> np.ndarray:
     raise ConfigError("orientation_error", kind, f"one of {ORIENTATION_ERRORS}")
 
 
+def rotation_angle(R) -> float:
+    """The angle [rad] of the rotation matrix ``R``: atan2 of its skew part's norm against
+    (trace - 1) / 2, accurate near 0 (where acos of the trace is not)."""
+    skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return math.atan2(math.sqrt(skew @ skew), (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0)
+
+
 def check_rotation_matrix(R, name: str, tol: float = 1e-9) -> np.ndarray:
     """``R`` as a 3 x 3 array, or ConfigError if it is not a proper rotation (R^T R = I, det +1)."""
     R = np.asarray(R, dtype=float)

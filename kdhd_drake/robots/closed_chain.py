@@ -34,17 +34,18 @@ from typing import Optional, Union
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import DiagramBuilder
 
 from ..core.control import RobotKinematics
 from ..core.errors import ConfigError, WorkspaceError
 from ..core.fields import documented, with_resolved_types
+from ..core.rotation import rotation_angle
 from ..core.task_space import TaskSpace
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import add_joint_sensors
 from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, reference_error, robot_key, set_joint_damping
 from .contact_geometry import register_contact_geometry
 from .model_files import model_file
+from .serial import inertias_about_com
 
 COORDINATES = {"translation": 3, "planar": 2, "pose": 6}  # robot.coordinates: the point's x, y, z; its x, y (a planar robot); the frame's whole pose
 
@@ -140,7 +141,7 @@ class ClosedChainKinematics(RobotKinematics):
         self.zero = plant.GetPositions(self.ctx).copy()  # (the model's zero configuration: assembled, or closed by the robot)
         self.tol, self.max_iter = tol, max_iter
         self._q_last = self.zero.copy()
-        self._at = None  # the actuated q whose solution the context holds
+        self._at = self._S = None  # the actuated q of the last solution (_q_last), and S there (computed once)
 
     # -- the closure and its Jacobian at the context's positions
     def closure(self) -> tuple[np.ndarray, np.ndarray]:
@@ -220,13 +221,17 @@ class ClosedChainKinematics(RobotKinematics):
             C[:, va] = 0.0  # (the actuated positions held)
             return c, C
 
+        self._S = None
         self._q_last = self._solve(q, residual, held=self.q_a_index)
         self._at = q_a.copy()
         return self._q_last
 
-    def _ensure(self, q_a) -> None:
-        q = self.positions(q_a)
-        self.plant.SetPositions(self.ctx, q)
+    def _ensure(self, q_a) -> np.ndarray:
+        """The context at the solution for q_a; S there (:meth:`manifold_velocities`, once a solution)."""
+        self.plant.SetPositions(self.ctx, self.positions(q_a))
+        if self._S is None:
+            self._S = self.manifold_velocities()
+        return self._S
 
     def point(self) -> np.ndarray:
         """The end-effector point at the context's positions, W frame (3)."""
@@ -275,20 +280,25 @@ class ClosedChainKinematics(RobotKinematics):
 
     def task_jacobian(self, q) -> np.ndarray:
         """J_E S (num_e x n_a): t = (J_E S) q_dot_a."""
-        self._ensure(q)
-        return self.point_jacobian() @ self.manifold_velocities()
+        S = self._ensure(q)
+        return self.point_jacobian() @ S
+
+    def condition(self, q=None) -> float:
+        """The condition number of J_E S (that of J_p), the singularity check's: at the solution for
+        the actuated ``q`` (S as the law used it), or at the context's positions."""
+        S = self._ensure(q) if q is not None else self.manifold_velocities()
+        return float(np.linalg.cond(self.point_jacobian() @ S))
 
     def jacobian(self, q, x):
         return np.linalg.inv(self.task_jacobian(q))  # J_p (eq. 7), q_dot_a = J_p t
 
     def gravity_effort(self, q, x):
-        self._ensure(q)
-        return -self.manifold_velocities().T @ self.plant.CalcGravityGeneralizedForces(self.ctx)  # virtual work through the chain
+        S = self._ensure(q)
+        return -S.T @ self.plant.CalcGravityGeneralizedForces(self.ctx)  # virtual work through the chain
 
     def task_inertia(self, q) -> np.ndarray:
         """Lambda = J_p^T (S^T M S) J_p [kg]: the robot's inertia at the end-effector point, in the task coordinates."""
-        self._ensure(q)
-        S = self.manifold_velocities()
+        S = self._ensure(q)
         J_p = np.linalg.inv(self.point_jacobian() @ S)
         return J_p.T @ (S.T @ self.plant.CalcMassMatrix(self.ctx) @ S) @ J_p
 
@@ -363,14 +373,8 @@ def describe_closed_chain(kin: ClosedChainKinematics, native) -> None:
                 "revolute, prismatic, universal and weld joints and free bodies, for the compiled law (it has a "
                 f"{j.type_name()} joint); or controller.implementation: python"))
         X_JB[C] = X_CM.inverse()
-    for b in plant.GetBodyIndices(kin.instance):
-        body = plant.get_body(b)
-        M = body.default_spatial_inertia()
-        if not M.get_mass() > 0:
-            continue
-        com = M.get_com()
-        native.chain_add_body(joint_of[b], M.get_mass(), np.ascontiguousarray(com),
-                              np.ascontiguousarray(M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()), m4(X_JB[b]))
+    for b, mass, com, I_com in inertias_about_com(plant, plant.GetBodyIndices(kin.instance)):
+        native.chain_add_body(joint_of[b], mass, com, I_com, m4(X_JB[b]))
     for kind, A, p_A, B, p_B, length in kin.closures:
         native.chain_add_closure(0 if kind == "ball" else 1, joint_of[A.index()], np.ascontiguousarray(X_JB[A.index()] @ p_A),
                                  joint_of[B.index()], np.ascontiguousarray(X_JB[B.index()] @ p_B), float(length))
@@ -380,7 +384,6 @@ def describe_closed_chain(kin: ClosedChainKinematics, native) -> None:
     E = kin.frame.body().index()
     native.chain_finalize(joint_of[E], m4(X_JB[E] @ kin.frame.GetFixedPoseInBodyFrame()),
                           [int(pin_q[int(i)]) for i in kin.q_a_index], np.ascontiguousarray(q_zero))
-    kin.pinocchio_positions = pin_q  # (for the tests: Drake's position index -> Pinocchio's)
 
 
 @dataclass(eq=False)
@@ -434,7 +437,8 @@ class ClosedChainRobot(Robot):
                     f"and Newton's method from it does not close them ({err})")) from err
             kin._q_last = kin.zero.copy()
         self.joint_units = [("m", "N") if "prismatic" in j.type_name() else ("rad", "N m") for j in actuated]  # (position, effort)
-        self._R0 = None
+        kin.plant.SetPositions(kin.ctx, kin.zero)
+        self._R0 = kin.frame.CalcPoseInWorld(kin.ctx).rotation().matrix()  # (the end effector's orientation, assembled)
 
     @classmethod
     def from_config(cls, config, gravity, plant_config, orientation_error):
@@ -479,20 +483,9 @@ class ClosedChainRobot(Robot):
         at the state of ``plant_context`` (a plant of this model; the kinematics' own by default)."""
         kin = self.kinematics
         plant = plant or kin.plant
-        q = plant.GetPositions(plant_context)
-        kin.plant.SetPositions(kin.ctx, q)
-        kin._at = None  # (the context now holds these positions, not the last solution)
-        x = kin.point()
-        angle = 0.0
-        if self.config.keeps_orientation:
-            if self._R0 is None:  # (the orientation of the assembled zero configuration)
-                ctx0 = kin.plant.CreateDefaultContext()
-                kin.plant.SetPositions(ctx0, kin.zero)
-                self._R0 = kin.frame.CalcPoseInWorld(ctx0).rotation().matrix()
-            R = kin.frame.CalcPoseInWorld(kin.ctx).rotation().matrix() @ self._R0.T
-            skew = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-            angle = math.atan2(math.sqrt(skew @ skew), (np.trace(R) - 1.0) / 2.0)
-        return x, kin.closure_error(), angle
+        kin.plant.SetPositions(kin.ctx, plant.GetPositions(plant_context))  # (the last solution stays: _ensure sets it back)
+        angle = rotation_angle(kin.frame.CalcPoseInWorld(kin.ctx).rotation().matrix() @ self._R0.T) if self.config.keeps_orientation else 0.0
+        return kin.point(), kin.closure_error(), angle
 
     def add_health_observer(self, builder, handles, health, prefix="", controller_checks=False):
         obs = builder.AddNamedSystem(prefix + "observer", ClosureObserver(
@@ -508,7 +501,7 @@ class ClosedChainRobot(Robot):
         from ..core.health import SINGULAR, Fault, HealthCheck, samples_between_checks
 
         def check(q, x):
-            cond = float(np.linalg.cond(self.kinematics.jacobian(q, x)))
+            cond = self.kinematics.condition(q)
             return None if cond < self.max_condition else Fault(SINGULAR, -1, cond)
 
         return HealthCheck(samples_between_checks(health.check_period, Ts), np.array([self.max_condition]), check, self.fault_words)
@@ -532,11 +525,10 @@ class ClosedChainRobot(Robot):
             except WorkspaceError as err:
                 raise reference_error(t, err) from err
             kin.plant.SetPositions(kin.ctx, q)
-            cond = np.linalg.cond(kin.point_jacobian() @ kin.manifold_velocities())
+            cond = kin.condition()
             if not cond < self.max_condition:
                 raise reference_error(t, WorkspaceError(f"x = {np.round(x, 4).tolist()} is near a singularity "
                                                         f"(the condition number of J_E S is {cond:.3g} > {self.max_condition:g})"))
-        kin._at = None
 
     def signal_spec(self):
         task = self.kinematics.task
@@ -555,7 +547,6 @@ class ClosedChainRobot(Robot):
             kin.plant.SetPositionsAndVelocities(ctx, state)
             x, closure, angle = self.measure(ctx)
             out[k, :3], out[k, 3], out[k, 4] = x, closure, angle
-        kin._at = None
         return {"xp": out[:, :3], "closure": out[:, 3], "rotation": out[:, 4]}
 
     def inertia_at(self, x_start, handles=None, plant_config=None):
@@ -567,10 +558,3 @@ class ClosedChainRobot(Robot):
     def run_metrics(self, signals):
         return {"max_closure_error_m": float(np.max(signals["closure"])),
                 "max_platform_rotation_rad": float(np.max(signals["rotation"]))}
-
-
-def tree_plant(robot: ClosedChainRobot):
-    """A diagram's plant of ``robot`` (the closures as SAP constraints), for the tests' own uses."""
-    from pydrake.multibody.plant import MultibodyPlantConfig
-
-    return robot.add_plant(DiagramBuilder(), MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap"))

@@ -21,6 +21,7 @@ from ..core.compiled import native_available, native_module
 from ..core.errors import ConfigError
 from ..core.fields import documented, with_resolved_types
 from ..core.puu3_kinematics import DEFAULT_GEOMETRY, Puu3Geometry, Puu3Kinematics, check_pose, first_bad_pose, inverse_kinematics, lower_u_angles
+from ..core.rotation import rotation_angle
 from ..systems.closure_observer import ClosureObserver
 from ..systems.joint_sensors import JointSensors, add_joint_sensors
 from .base import GRAVITY_W, Robot, RobotHandles, add_model_plant, reference_error, set_joint_damping
@@ -176,9 +177,7 @@ def closure_errors(handles: Puu3Handles, plant_context) -> tuple[np.ndarray, flo
     on_legs = np.hstack([X[:, :3] @ p_leg + X[:, 3:] for X in X_legs])
     dist = np.sqrt(np.sum((on_legs - on_platform) ** 2, axis=0))  # columns: A_i, then A_i + L(b_i | t_i)
     worst = max(float(np.max(dist[0::2])), float(np.max(np.abs(dist[1::2] - math.sqrt(2) * L))))
-    skew = 0.5 * np.array([R_P[2, 1] - R_P[1, 2], R_P[0, 2] - R_P[2, 0], R_P[1, 0] - R_P[0, 1]])
-    angle = math.atan2(math.sqrt(skew @ skew), (R_P[0, 0] + R_P[1, 1] + R_P[2, 2] - 1.0) / 2.0)  # accurate near 0
-    return o_P, worst, angle
+    return o_P, worst, rotation_angle(R_P)
 
 
 def add_closure_observer(builder, handles: Puu3Handles, check_period: float = 0.0, max_closure_m: float = 1e-4,

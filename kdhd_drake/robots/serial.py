@@ -182,6 +182,21 @@ class PlantKinematics(RobotKinematics):
                              f"{np.round(np.asarray(q_guess, dtype=float), 4).tolist()} (inverse kinematics did not converge)")
 
 
+def inertias_about_com(plant, bodies):
+    """(body index, mass, centre of mass, rotational inertia about it) of each of ``bodies`` that has
+    a mass, from the plant (so whatever was added to it in code is there too), in the body's frame:
+    what a Pinocchio model's bodies take (describe_to_pinocchio, closed_chain.describe_closed_chain)."""
+    out = []
+    for b in bodies:
+        M_BBo_B = plant.get_body(b).default_spatial_inertia()
+        if not M_BBo_B.get_mass() > 0:
+            continue
+        com = M_BBo_B.get_com()
+        out.append((b, M_BBo_B.get_mass(), np.ascontiguousarray(com),
+                    np.ascontiguousarray(M_BBo_B.Shift(com).CalcRotationalInertia().CopyToFullMatrix3())))
+    return out
+
+
 def describe_to_pinocchio(plant, frame, native) -> None:
     """Describe a finalized plant's tree to the compiled law's Pinocchio model, joint by joint in
     the order of q: each revolute or prismatic joint with its axis and its frame F in its parent
@@ -223,17 +238,8 @@ def describe_to_pinocchio(plant, frame, native) -> None:
                                        np.ascontiguousarray((X_JB[P] @ X_PF(j)).GetAsMatrix4()), j.name(),
                                        float(armature.get(j.index(), 0.0)))
         X_JB[C] = X_CM.inverse()
-    for i in range(plant.num_bodies()):
-        body = plant.get_body(BodyIndex(i))
-        if body.index() == world:
-            continue
-        M_BBo_B = body.default_spatial_inertia()
-        if not M_BBo_B.get_mass() > 0:
-            continue
-        com = M_BBo_B.get_com()
-        I_com = M_BBo_B.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
-        native.add_body(joint_of[body.index()], M_BBo_B.get_mass(), np.ascontiguousarray(com), np.ascontiguousarray(I_com),
-                        np.ascontiguousarray(X_JB[body.index()].GetAsMatrix4()))
+    for b, mass, com, I_com in inertias_about_com(plant, [BodyIndex(i) for i in range(1, plant.num_bodies())]):  # (0: the world)
+        native.add_body(joint_of[b], mass, com, I_com, np.ascontiguousarray(X_JB[b].GetAsMatrix4()))
     B = frame.body().index()
     native.add_frame(joint_of[B], np.ascontiguousarray((X_JB[B] @ frame.GetFixedPoseInBodyFrame()).GetAsMatrix4()), frame.name())
 

@@ -93,3 +93,13 @@ def test_error_takes_plain_lists_in_every_task_space(name, x_d, x, expected):
     e = task.error(x_d, x)
     assert isinstance(e, np.ndarray) and e.shape == (task.num_e,)
     np.testing.assert_allclose(e, expected, atol=1e-15)
+
+
+def test_rotation_angle_is_the_angle_of_an_axis_angle_rotation_down_to_tiny_angles():
+    """rotation_angle(R) of R = exp(theta k) (Rodrigues, core.rotation.axis_angle_to_matrix) is
+    theta, from 1e-9 rad (where acos of the trace would give 0 or 2e-8) to pi - 1e-3."""
+    from kdhd_drake.core.rotation import axis_angle_to_matrix, rotation_angle
+
+    k = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
+    for theta in (1e-9, 1e-5, 0.3, 1.5, np.pi - 1e-3):
+        assert rotation_angle(axis_angle_to_matrix(theta * k)) == pytest.approx(theta, rel=1e-9)
