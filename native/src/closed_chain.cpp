@@ -73,6 +73,20 @@ struct ClosedChain : PinocchioTree {
     }
   }
 
+  // The columns idx of C.
+  MatrixXd columns(const std::vector<int>& idx) const {
+    MatrixXd out(C.rows(), static_cast<Eigen::Index>(idx.size()));
+    for (size_t j = 0; j < idx.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = C.col(idx[j]);
+    return out;
+  }
+
+  // The least-squares (minimum-norm) solution of A X = B (NumPy's lstsq with rcond 1e-10).
+  static MatrixXd least_squares(const MatrixXd& A, const MatrixXd& B) {
+    Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(A);
+    cod.setThreshold(1e-10);
+    return cod.solve(B);
+  }
+
   // ClosedChainKinematics.positions: Newton on the passive positions from the last solution
   // (least-squares steps, the actuated positions held, the others within their limits).
   bool solve(const double* q_a) {
@@ -80,8 +94,7 @@ struct ClosedChain : PinocchioTree {
     if (solved && qa_at == a) return true;
     VectorXd q = q_last;
     for (size_t i = 0; i < qa.size(); ++i) q(qa[i]) = a(i);
-    clip(q);
-    MatrixXd Cp(rows, static_cast<Eigen::Index>(vp.size()));
+    within_limits(q);
     bool polished = false;
     for (int it = 0; it <= max_iter; ++it) {
       kinematics(q);
@@ -93,40 +106,33 @@ struct ClosedChain : PinocchioTree {
         solved = false;
         return false;
       }
-      for (size_t j = 0; j < vp.size(); ++j) Cp.col(static_cast<Eigen::Index>(j)) = C.col(vp[j]);
-      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(Cp);
-      cod.setThreshold(1e-10);
-      const VectorXd dvp = -cod.solve(c);
+      const VectorXd dvp = -least_squares(columns(vp), c);
       dv.setZero();
       for (size_t j = 0; j < vp.size(); ++j) dv(vp[j]) = dvp(static_cast<Eigen::Index>(j));
       q = pinocchio::integrate(model, q, dv);
       for (size_t i = 0; i < qa.size(); ++i) q(qa[i]) = a(i);
-      clip(q);
+      within_limits(q);
     }
     // S = [I; -C_p^+ C_a] at the solution
     S.setZero();
-    MatrixXd Ca(rows, static_cast<Eigen::Index>(va.size()));
-    for (size_t j = 0; j < vp.size(); ++j) Cp.col(static_cast<Eigen::Index>(j)) = C.col(vp[j]);
-    for (size_t j = 0; j < va.size(); ++j) Ca.col(static_cast<Eigen::Index>(j)) = C.col(va[j]), S(va[j], static_cast<Eigen::Index>(j)) = 1.0;
+    for (size_t j = 0; j < va.size(); ++j) S(va[j], static_cast<Eigen::Index>(j)) = 1.0;
     if (rows > 0) {
-      Eigen::CompleteOrthogonalDecomposition<MatrixXd> cod(Cp);
-      cod.setThreshold(1e-10);
-      const MatrixXd Sp = -cod.solve(Ca);
+      const MatrixXd Sp = -least_squares(columns(vp), columns(va));
       for (size_t j = 0; j < vp.size(); ++j) S.row(vp[j]) = Sp.row(static_cast<Eigen::Index>(j));
     }
+    // J_E in W: the point's translational rows, or for a pose [J_w; J_v] (Pinocchio's is [J_v; J_w])
     J6.setZero();
     pinocchio::getFrameJacobian(model, *data, frame, pinocchio::LOCAL_WORLD_ALIGNED, J6);
-    JE = task.kind == Task::pose ? MatrixXd(J6.bottomRows<3>()) : MatrixXd(J6.topRows(task.num_e));
-    if (task.kind == Task::pose) {
-      MatrixXd J(6, model.nv);
-      J << J6.bottomRows<3>(), J6.topRows<3>();  // [J_w; J_v]
-      JE = J;
-    }
+    if (task.kind == Task::pose)
+      JE << J6.bottomRows<3>(), J6.topRows<3>();
+    else
+      JE = J6.topRows(task.num_e);
     q_last = q, qa_at = a, solved = true;
     return true;
   }
 
-  void clip(VectorXd& q) const {
+  // q within the joints' limits (a free joint's quaternion normalized): ClosedChainKinematics._within_limits.
+  void within_limits(VectorXd& q) const {
     for (Eigen::Index i = 0; i < q.size(); ++i) q(i) = std::min(std::max(q(i), lower(i)), upper(i));
     for (int s : free_q) q.segment<4>(s + 3).normalize();
   }
@@ -249,14 +255,8 @@ void chain_finalize(Kinematics& k, int joint, const Eigen::Matrix4d& X_joint_fra
     for (int i = 0; i < 7; ++i) chain.lower(s + i) = -std::numeric_limits<double>::infinity(), chain.upper(s + i) = std::numeric_limits<double>::infinity();
   chain.q_last = q_zero;
   chain.c.setZero(chain.rows), chain.C.setZero(chain.rows, m.nv), chain.dv.setZero(m.nv), chain.S.setZero(m.nv, chain.num_q);
-  chain.J6.setZero(6, m.nv);
+  chain.J6.setZero(6, m.nv), chain.JE.setZero(chain.task.kind == Task::pose ? 6 : chain.task.num_e, m.nv);
   chain.solved = false;
-}
-
-VectorXd chain_positions(Kinematics& k, const VectorXd& q_a) {
-  auto& chain = chain_of(k);
-  if (!chain.solve(q_a.data())) throw std::runtime_error("the closure does not close");
-  return chain.q_last;
 }
 
 }  // namespace kdhd

@@ -21,7 +21,5 @@ void chain_add_closure(Kinematics& k, int kind, int joint_a, const Vec3& p_a, in
 // the assembled zero configuration (Pinocchio's positions). The model is complete after it.
 void chain_finalize(Kinematics& k, int joint, const Eigen::Matrix4d& X_joint_frame, const std::vector<int>& actuated,
                     const VectorXd& q_zero);
-// The tree's positions (Pinocchio's) at the actuated q_a (the forward kinematics' solution), for the tests.
-VectorXd chain_positions(Kinematics& k, const VectorXd& q_a);
 
 }  // namespace kdhd

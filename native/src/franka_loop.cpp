@@ -242,9 +242,12 @@ class TorqueLoop {
           motion();
         } catch (const franka::ControlException& err) {
           const franka::RobotState s = robot_->readOnce();
-          std::string names = static_cast<std::string>(s.last_motion_errors);
+          const std::string names = static_cast<std::string>(s.last_motion_errors);  // ["a", "b"]: JSON, for Python
           reflexes_.push_back({k_.load(), names, err.what()});
-          event(k_.load(), "reflex: " + names);
+          std::string plain;  // a, b: the event as the Python loop words it
+          for (char ch : names)
+            if (ch != '[' && ch != ']' && ch != '"') plain += ch;
+          event(k_.load(), "reflex: " + plain);
           if (!recovery_) break;
           robot_->automaticErrorRecovery();
           event(k_.load(), "automatic error recovery: a new motion from where the arm is");

@@ -191,10 +191,6 @@ NB_MODULE(_laws, m) {
         chain_finalize(*L.kin, joint, pose(X_joint_frame), actuated, vec(q_zero));
         resize(L);
       })
-      .def("chain_positions", [](Law& L, const In& q_a) {  // the tree's positions (Pinocchio's) at q_a
-        const VectorXd q = chain_positions(*L.kin, vec(q_a));
-        return std::vector<double>(q.data(), q.data() + q.size());
-      })
       .def("set_health", [](Law& L, int every, const In& limits) {  // the health check in the call (0: off)
         L.health_every = every, L.health_limits = vec(limits), L.health_k = 0;
       }, nb::arg("every"), nb::arg("limits"))
