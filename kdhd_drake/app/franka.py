@@ -349,14 +349,14 @@ def run_franka(scenario, out=None, robot_ip: str | None = None, realtime: str | 
     if out is not None:
         out = ensure_writable_dir(out)
     robot = _CppLoop(driver) if driver.loop == "cpp" else _PythonLoop(driver)
-    in_reflex, names, _ = robot.state()
+    in_reflex, names, q0 = robot.state()
     if in_reflex:  # (a reflex latched before this session)
         if not driver.automatic_error_recovery:
             raise ConfigError("--automatic-error-recovery", False, (
                 f"true, or a recovery first: the robot is in a reflex ({', '.join(names) or 'its last motion aborted'}) and "
                 "refuses a motion until an error recovery"))
         robot.recover()
-    q0 = robot.state()[2]
+        q0 = robot.state()[2]  # (where the recovery left it)
     s = at_measured_pose(scenario, q0)
     r = resolve(s)
     reference, reference_dot = r.reference_samples()
