@@ -56,17 +56,17 @@ def test_the_rate_is_the_change_over_the_cycles_between_the_two_commands(cycles)
 
 
 def _libfranka():
-    """libfranka's own limitRate, through the C++ loop's module (built against the wheel's libfranka)."""
-    import os
+    """libfranka's own limitRate, through the C++ loop's module (built against the wheel's libfranka),
+    loaded as kdhd-drake franka loads it; skipped where it is not built, failed under CI."""
+    from helpers import skip_or_fail
+
+    from kdhd_drake.app.franka import franka_loop_module
+    from kdhd_drake.core.errors import ConfigError
 
     try:
-        import kdhd_drake_native  # noqa: F401
-        from kdhd_drake_native import _franka
-    except ImportError as err:
-        if os.environ.get("CI"):
-            pytest.fail(f"the Franka's C++ loop is not built ({err}): CI builds it (Python 3.12, pylibfranka's wheel)")
-        pytest.skip(f"the Franka's C++ loop is not built here ({err})")
-    return _franka
+        return franka_loop_module()
+    except ConfigError as err:
+        skip_or_fail(f"the Franka's C++ loop is not built here ({err})")
 
 
 def test_limit_rate_is_libfrankas_own_to_the_bit():
